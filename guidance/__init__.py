@@ -1,0 +1,1 @@
+"""Waypoint guidance: mission files, local NED frame, waypoint logic, cross-track error."""

@@ -1,0 +1,1 @@
+"""Sample-based stochastic MPC autopilot (offline sampling, online QP with piqp) and LQMPC."""
