@@ -1,0 +1,152 @@
+"""Campaign figures like the paper's, drawn headless (Agg) from the run CSVs on disk.
+
+* ``tracks.png``: every run's 2D track (east, north) over the planned path, with the wind
+  arrow (the mission's fixed direction) - the paper's Figs. of the three missions.
+* ``states.png``: airspeed, altitude and roll-angle deviation from the reference against
+  time for all runs, Table III's bounds as red lines - the paper's "variables" figure.
+* ``battery_compute.png``: battery used and computational effort (wall time over simulated
+  time, and autopilot time over simulated time) per run as scatter plots.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from campaigns.flight_log import FlightLog, read_log  # noqa: E402
+from campaigns.metrics import DEVIATION_BOUNDS  # noqa: E402
+from campaigns.records import run_paths  # noqa: E402
+from campaigns.settings import CampaignSettings  # noqa: E402
+
+__all__ = ["campaign_figures", "planned_path", "draw_wind_arrow", "load_logs"]
+
+
+def planned_path(mission_path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """North and east of the mission's waypoints about home, m."""
+    from guidance.mission_files import load_mission
+
+    mission = load_mission(mission_path)
+    north = np.array([w.north_m for w in mission.waypoints])
+    east = np.array([w.east_m for w in mission.waypoints])
+    if getattr(mission, "loop", False):
+        north, east = np.append(north, north[0]), np.append(east, east[0])
+    return north, east
+
+
+def load_logs(out_dir: str | Path, runs: int) -> dict[int, FlightLog]:
+    """Logs of the runs present on disk with at least one row, by run index."""
+    logs = {}
+    for index in range(runs):
+        path = run_paths(out_dir, index)[0]
+        if path.is_file():
+            log = read_log(path)
+            if len(log):
+                logs[index] = log
+    return logs
+
+
+def draw_wind_arrow(ax, wind_to_deg: float, wind_max_mps: float) -> None:
+    """An arrow in the lower centre of ``ax`` pointing where the air goes (east right,
+    north up), labelled with the intensity range."""
+    dx, dy = np.sin(np.radians(wind_to_deg)), np.cos(np.radians(wind_to_deg))
+    x0, y0, length = 0.5, 0.1, 0.07
+    ax.annotate("", xy=(x0 + length * dx, y0 + length * dy),
+                xytext=(x0 - length * dx, y0 - length * dy), xycoords="axes fraction",
+                arrowprops=dict(arrowstyle="-|>", color="black", lw=2.5))
+    ax.text(x0 + 0.1, y0, f"wind toward {wind_to_deg:.0f}°\n(±{wind_max_mps:g} m/s)",
+            transform=ax.transAxes, fontsize=8, va="center")
+
+
+def _tracks(logs, settings, path: Path) -> None:
+    north, east = planned_path(settings.mission_path)
+    fig, ax = plt.subplots(figsize=(8, 7))
+    for i, (index, log) in enumerate(sorted(logs.items())):
+        ax.plot(log["east_m"], log["north_m"], color="goldenrod", lw=0.8, alpha=0.8,
+                label="flown (runs)" if i == 0 else None)
+    ax.plot(east, north, "r-", lw=1.2, label="planned path")
+    ax.plot(east, north, "ro", ms=3)
+    ax.plot(east[0], north[0], "ks", ms=6, label="first waypoint (start)")
+    draw_wind_arrow(ax, settings.wind_to_deg, settings.wind_max_mps)
+    ax.set_xlabel("east of home [m]")
+    ax.set_ylabel("north of home [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(f"{settings.scenario}: {len(logs)} runs, {settings.controller} at "
+                 f"{settings.controller_dt_s:g} s")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+_STATE_PANELS = (("du_mps", "u - u_ref [m/s]"), ("dh_m", "h - h_ref [m]"),
+                 ("dphi_rad", "phi - phi_ref [rad]"))
+
+
+def _states(logs, settings, path: Path) -> None:
+    fig, axes = plt.subplots(len(_STATE_PANELS), 1, figsize=(9, 8), sharex=True)
+    for ax, (column, label) in zip(axes, _STATE_PANELS):
+        for log in logs.values():
+            ax.plot(log["time_s"], log[column], lw=0.5, alpha=0.7)
+        bound = DEVIATION_BOUNDS[column]
+        for sign in (-1, 1):
+            ax.axhline(sign * bound, color="red", lw=2)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        # keep the bounds visible but let exceedances show
+        values = np.concatenate([log[column] for log in logs.values()])
+        span = max(1.5 * bound, float(np.nanpercentile(np.abs(values), 99.9)) * 1.1)
+        ax.set_ylim(-span, span)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].set_title(f"{settings.scenario}: deviations from the reference, {len(logs)} runs; "
+                      "red: Table III bounds")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _battery_compute(out_dir: Path, settings, path: Path) -> None:
+    summary = json.loads((out_dir / "summary.json").read_text())
+    runs = [r for r in summary["runs"] if r.get("sim_time_s")]
+    index = [r["index"] for r in runs]
+    colors = ["tab:blue" if r["status"] == "completed" else "tab:red" for r in runs]
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    ax1.scatter(index, [r["battery_used_pct"] for r in runs], c=colors)
+    ax1.set_ylabel("battery used [% of 37 Wh]")
+    ax1.grid(True, alpha=0.3)
+    ax1.set_title(f"{settings.scenario}: battery discharge and computational effort")
+    effort = [r["wall_time_s"] / r["sim_time_s"] for r in runs]
+    ax2.scatter(index, effort, c=colors, label="run wall time / simulated time")
+    ax2.scatter(index, [r.get("compute_per_sim_s") or np.nan for r in runs], marker="x",
+                color="black", label="autopilot time / simulated time")
+    ax2.axhline(1.0, color="red", lw=1, ls="--", label="real time")
+    ax2.set_yscale("log")
+    ax2.set_ylabel("elapsed / simulated")
+    ax2.set_xlabel("run")
+    ax2.grid(True, alpha=0.3, which="both")
+    ax2.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def campaign_figures(out_dir: str | Path, settings: CampaignSettings) -> list[Path]:
+    """Draw the campaign's figures into ``out_dir/figures``; returns their paths."""
+    out_dir = Path(out_dir)
+    folder = out_dir / "figures"
+    folder.mkdir(exist_ok=True)
+    logs = load_logs(out_dir, settings.runs)
+    written = []
+    if logs:
+        _tracks(logs, settings, folder / "tracks.png")
+        _states(logs, settings, folder / "states.png")
+        written += [folder / "tracks.png", folder / "states.png"]
+    _battery_compute(out_dir, settings, folder / "battery_compute.png")
+    written.append(folder / "battery_compute.png")
+    return written

@@ -1,0 +1,192 @@
+"""``python -m campaigns.run SCENARIO --runs N``: a Monte Carlo SIL campaign.
+
+Writes ``OUT/campaign.toml`` (the settings), ``OUT/runs/run_NNN.csv`` (10 Hz log) and
+``run_NNN.json`` (drawn parameters, status, metrics) per run, ``OUT/summary.json`` and
+``OUT/figures/*.png``. Rerunning with the same ``--out`` skips the runs already complete.
+
+Exit status: 0 when every run completed, 1 when any failed (all files still written),
+2 for bad input (one line on stderr, nothing written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from campaigns.scenarios import MISSIONS, ScenarioError, resolve_scenario
+from campaigns.settings import CONTROLLERS, CampaignSettings, SettingsError
+
+__all__ = ["main", "build_parser"]
+
+PROG = "campaigns.run"
+
+
+class UsageError(Exception):
+    """Bad input: reported as one line, exit 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, no usage block
+        raise UsageError(message)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[0],
+                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("scenario", nargs="?",
+                   help=f"{' | '.join(MISSIONS)} | path to a .plan / .waypoints file")
+    p.add_argument("--runs", type=int, default=None, help="Monte Carlo runs (default 20)")
+    p.add_argument("--controller", choices=tuple(CONTROLLERS), default=None,
+                   help="autopilot (default smpc)")
+    p.add_argument("--controller-dt", type=float, default=None, metavar="S",
+                   help="autopilot period in s (default: the controller's own, "
+                        "smpc 0.1, lqmpc 0.01)")
+    p.add_argument("--seed", type=int, default=None, help="campaign seed (default 0)")
+    p.add_argument("--workers", type=int, default=0,
+                   help="worker processes (0: all cores)")
+    p.add_argument("--dask", metavar="ADDRESS", default=None,
+                   help="run on an existing Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="output folder (default results/<scenario>-<controller>-<UTC time>)")
+    p.add_argument("--uncertainty", type=float, default=None,
+                   help="half-width of the mass/speed/inertia factors (default 0.3)")
+    p.add_argument("--wind-max", type=float, default=None, metavar="MPS",
+                   help="wind intensity drawn in +-MPS (default 1.0)")
+    p.add_argument("--wind-direction", type=float, default=None, metavar="DEG",
+                   help="wind toward DEG clockwise from north (default: the mission's)")
+    p.add_argument("--no-turbulence", action="store_true", help="steady wind only")
+    p.add_argument("--max-sim-time", type=float, default=None, metavar="S",
+                   help="stop each run at S simulated seconds (default 0: mission end)")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--config", metavar="TOML", default=None,
+                   help="take the settings from a campaign.toml (flags given override it)")
+    # tests only: break run INDEX on purpose (its plant diverges) to exercise failure handling
+    p.add_argument("--inject-divergence", type=int, default=None, help=argparse.SUPPRESS)
+    return p
+
+
+def _settings_from_args(args: argparse.Namespace) -> CampaignSettings:
+    base: dict = {}
+    if args.config is not None:
+        base = CampaignSettings.from_toml(args.config).__dict__.copy()
+        if args.scenario is not None:
+            raise UsageError("give either SCENARIO or --config, not both")
+    elif args.scenario is None:
+        raise UsageError("missing SCENARIO (landslide, paddy, urban or a mission file)")
+    if args.scenario is not None:
+        scenario = resolve_scenario(args.scenario)
+        base.update(scenario=scenario.name, mission_path=str(scenario.path),
+                    wind_to_deg=scenario.wind_to_deg)
+    elif not Path(base["mission_path"]).is_file():
+        raise UsageError(f"{args.config}: mission_path {base['mission_path']} is missing")
+    overrides = {"runs": args.runs, "controller": args.controller, "seed": args.seed,
+                 "uncertainty": args.uncertainty, "wind_max_mps": args.wind_max,
+                 "wind_to_deg": args.wind_direction, "max_sim_time_s": args.max_sim_time,
+                 "controller_dt_s": args.controller_dt}
+    base.update({k: v for k, v in overrides.items() if v is not None})
+    if args.no_turbulence:
+        base["turbulence"] = False
+    if args.controller_dt is None and (args.controller is not None or "controller_dt_s"
+                                       not in base):
+        base["controller_dt_s"] = CONTROLLERS[base.get("controller", "smpc")]
+    return CampaignSettings(**base)
+
+
+def _check_mission(settings: CampaignSettings) -> None:
+    """Parse the mission now, so a bad file is a usage error before anything is written."""
+    from guidance.mission_files import load_mission
+
+    try:
+        mission = load_mission(settings.mission_path)
+    except (OSError, ValueError, KeyError) as exc:
+        raise UsageError(f"{settings.mission_path}: {str(exc).splitlines()[0]}") from None
+    if len(mission.waypoints) < 2:
+        raise UsageError(f"{settings.mission_path}: a mission needs at least 2 waypoints")
+
+
+def _check_out(out: Path, settings: CampaignSettings) -> None:
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out}: exists and is not a folder")
+    toml = out / "campaign.toml"
+    if toml.exists():
+        try:
+            previous = CampaignSettings.from_toml(toml)
+        except SettingsError as exc:
+            raise UsageError(f"cannot resume: {exc}") from None
+        conflicts = settings.resume_conflicts(previous)
+        if conflicts:
+            name = conflicts[0]
+            raise UsageError(
+                f"--out {out} holds a campaign with {name} = {getattr(previous, name)!r}, "
+                f"not {getattr(settings, name)!r}: use another --out"
+            )
+
+
+def _connect_dask(address: str):
+    if "://" not in address:
+        raise UsageError(f"--dask {address!r}: expected an address like tcp://host:8786")
+    try:
+        from distributed import Client
+    except ImportError:
+        raise UsageError("--dask needs dask[distributed] installed") from None
+    try:
+        return Client(address, timeout="10s")
+    except Exception as exc:  # noqa: BLE001 - any connection problem is the user's address
+        raise UsageError(f"--dask {address}: cannot connect ({type(exc).__name__})") from None
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; returns the exit status."""
+    parser = build_parser()
+    client = None
+    try:
+        args = parser.parse_args(argv)
+        if args.workers < 0:
+            raise UsageError(f"--workers: expected an integer >= 0, got {args.workers}")
+        settings = _settings_from_args(args)
+        if args.inject_divergence is not None and not (
+                0 <= args.inject_divergence < settings.runs):
+            raise UsageError("--inject-divergence: expected a run index")
+        _check_mission(settings)
+        out = Path(args.out) if args.out else Path("results") / (
+            f"{settings.scenario}-{settings.controller}-"
+            f"{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}")
+        _check_out(out, settings)
+        if args.dask is not None:
+            client = _connect_dask(args.dask)
+    except (UsageError, SettingsError, ScenarioError) as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+
+    from campaigns.flight_log import atomic_write_text
+    from campaigns.runner import FaultInjection, run_campaign
+
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(out / "campaign.toml", settings.to_toml())
+        fault = (FaultInjection(args.inject_divergence)
+                 if args.inject_divergence is not None else None)
+        print(f"{PROG}: {settings.runs} runs of {settings.scenario} with "
+              f"{settings.controller} at {settings.controller_dt_s} s -> {out}",
+              file=sys.stderr)
+        result = run_campaign(settings, out, workers=args.workers, dask_client=client,
+                              fault=fault)
+    finally:
+        if client is not None:
+            client.close()
+    if not args.no_plots:
+        from campaigns.figures import campaign_figures
+
+        for path in campaign_figures(out, settings):
+            print(f"{PROG}: wrote {path}", file=sys.stderr)
+    agg = result.summary["aggregate"]
+    print(f"{PROG}: {agg['completed']}/{agg['runs']} runs completed "
+          f"({result.skipped} already on disk); summary in {out / 'summary.json'}",
+          file=sys.stderr)
+    return 0 if result.all_completed else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,160 @@
+"""Run a campaign: plan (draw every run), run (process pool or Dask), store (one file per run).
+
+The main process owns the output folder: workers fly and return a :class:`RunOutcome`
+(record and log, plain picklable data); the main process writes ``runs/run_NNN.csv`` and
+then ``runs/run_NNN.json``, each atomically, as results arrive. A run counts as complete
+when its JSON says so and its CSV exists, so a killed campaign resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+import traceback
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from campaigns.flight_log import COLUMNS, FlightLog
+from campaigns.metrics import compute_metrics
+from campaigns.montecarlo import RunSpec, draw_runs
+from campaigns.progress import Progress
+from campaigns.records import COMPLETED, FAILED, RunRecord, completed_indices, run_paths
+from campaigns.records import write_summary
+from campaigns.settings import CampaignSettings
+
+__all__ = ["FaultInjection", "RunOutcome", "execute_run", "run_campaign", "CampaignResult"]
+
+
+@dataclass(frozen=True)
+class FaultInjection:
+    """A deliberately broken run, for tests of failure handling only.
+
+    ``kind = "diverge"``: run ``run_index`` flies with its autopilot replaced by a full
+    nose-up elevator and idle throttle, so the plant stalls and departs and raises its own
+    divergence error.
+    """
+
+    run_index: int
+    kind: str = "diverge"
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """What a worker sends back: the run's record and its log (None if nothing was flown)."""
+
+    record: RunRecord
+    log: FlightLog | None
+
+
+def execute_run(settings: CampaignSettings, spec: RunSpec,
+                fault: FaultInjection | None = None) -> RunOutcome:
+    """Fly one run in this process; any exception becomes a failed record with its reason."""
+    from campaigns import sil
+
+    start = time.perf_counter()
+    broken = fault is not None and fault.run_index == spec.index
+    try:
+        flight = sil.fly(settings, spec, fault=fault.kind if broken else None)
+    except Exception as exc:  # noqa: BLE001 - a run's failure must not stop the campaign
+        wall = time.perf_counter() - start
+        partial = getattr(exc, "partial_log", None)
+        metrics = compute_metrics(partial) if partial is not None and len(partial) else None
+        frame = traceback.extract_tb(exc.__traceback__)[-1]
+        reason = (f"{type(exc).__name__}: {exc} "
+                  f"({Path(frame.filename).name}:{frame.lineno})")
+        return RunOutcome(RunRecord(spec, FAILED, reason, wall, metrics), partial)
+    wall = time.perf_counter() - start
+    metrics = compute_metrics(flight.log)
+    status, reason = COMPLETED, ""
+    if settings.max_sim_time_s == 0 and not metrics.mission_completed:
+        status = FAILED
+        reason = (f"mission not finished after {metrics.sim_time_s:.0f} s simulated "
+                  f"({metrics.waypoints_reached} waypoints reached)")
+    return RunOutcome(RunRecord(spec, status, reason, wall, metrics, flight.extra), flight.log)
+
+
+@dataclass(frozen=True)
+class CampaignResult:
+    """What a campaign did: the summary (as written) and the runs flown in this call."""
+
+    summary: dict
+    flown: int
+    skipped: int
+
+    @property
+    def all_completed(self) -> bool:
+        return self.summary["aggregate"]["completed"] == self.summary["aggregate"]["runs"]
+
+
+def _store(out_dir: Path, outcome: RunOutcome) -> dict:
+    csv_path, json_path = run_paths(out_dir, outcome.record.spec.index)
+    log = outcome.log if outcome.log is not None else FlightLog(COLUMNS, np.empty((0, len(
+        COLUMNS))))
+    log.write_csv(csv_path)  # the log first: a record without its log is never "complete"
+    outcome.record.write(json_path)
+    return outcome.record.to_dict()
+
+
+def default_workers() -> int:
+    """All cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: int = 0,
+                 dask_client=None, fault: FaultInjection | None = None,
+                 progress_stream=None) -> CampaignResult:
+    """Fly every run not yet complete in ``out_dir`` and write the summary.
+
+    Parameters
+    ----------
+    settings : CampaignSettings
+        The campaign (already written to ``out_dir/campaign.toml`` by the caller).
+    out_dir : path
+        Campaign folder; ``runs/`` is created in it.
+    workers : int
+        Processes of the pool (0: all cores; 1: in this process, no pool).
+    dask_client : distributed.Client, optional
+        Run on this Dask cluster instead of a local pool.
+    fault : FaultInjection, optional
+        Tests only: break one run on purpose.
+    """
+    out_dir = Path(out_dir)
+    (out_dir / "runs").mkdir(parents=True, exist_ok=True)
+    specs = draw_runs(settings)
+    done = completed_indices(out_dir, settings.runs)
+    todo = [spec for spec in specs if spec.index not in done]
+    progress = Progress(settings.runs, skipped=len(done), stream=progress_stream)
+    try:
+        if dask_client is not None:
+            from distributed import as_completed as dask_as_completed
+
+            futures = dask_client.map(execute_run, [settings] * len(todo), todo,
+                                      [fault] * len(todo), pure=False)
+            for future in dask_as_completed(futures):
+                progress.update(_store(out_dir, future.result()))
+        elif (workers or default_workers()) == 1 or len(todo) <= 1:
+            for spec in todo:
+                progress.update(_store(out_dir, execute_run(settings, spec, fault)))
+        else:
+            n = min(workers or default_workers(), len(todo))
+            with ProcessPoolExecutor(max_workers=n) as pool:
+                futures = {pool.submit(execute_run, settings, spec, fault): spec
+                           for spec in todo}
+                for future in as_completed(futures):
+                    spec = futures[future]
+                    try:
+                        outcome = future.result()
+                    except Exception as exc:  # noqa: BLE001 - the worker process died
+                        outcome = RunOutcome(RunRecord(spec, FAILED, f"worker died: {exc!r}"),
+                                             None)
+                    progress.update(_store(out_dir, outcome))
+    finally:
+        progress.close()
+    summary = write_summary(out_dir, settings)
+    return CampaignResult(summary, flown=len(todo), skipped=len(done))

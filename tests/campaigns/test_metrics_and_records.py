@@ -1,0 +1,91 @@
+"""Flight-log CSV, metrics with hand-computed oracles, run records and the summary."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from campaigns.flight_log import COLUMNS, FlightLog, read_log
+from campaigns.metrics import DEVIATION_BOUNDS, STRAIGHT_PHASE, compute_metrics
+from campaigns.montecarlo import draw_runs
+from campaigns.records import RunRecord, completed_indices, run_paths, summarize
+from campaigns.settings import CampaignSettings
+
+
+def synthetic_log(n=4):
+    data = np.zeros((n, len(COLUMNS)))
+    log = FlightLog(COLUMNS, data)
+    col = COLUMNS.index
+    data[:, col("time_s")] = np.arange(n) * 0.1
+    data[:, col("phase")] = [1, STRAIGHT_PHASE, STRAIGHT_PHASE, 1][:n]
+    data[:, col("cte_m")] = [100.0, 3.0, -4.0, 50.0][:n]  # turns (phase 1) excluded
+    data[:, col("du_mps")] = [0.0, 2.5, -1.0, -3.0][:n]  # 2 of 4 outside +-2
+    data[:, col("dphi_rad")] = [0.0, 0.05, 0.11, 0.0][:n]  # 1 of 4 outside +-0.1
+    data[:, col("battery_soc_pct")] = [100.0, 99.9, 99.8, 99.5][:n]
+    data[:, col("qp_long_solve_s")] = [1e-3, 2e-3, 3e-3, 4e-3][:n]
+    data[:, col("qp_lat_solve_s")] = [5e-3, 6e-3, 7e-3, 8e-3][:n]
+    data[:, col("fallbacks")] = [0, 1, 0, 2][:n]
+    data[:, col("active_waypoint")] = [0, 1, 1, 2][:n]
+    data[:, col("mission_done")] = [0, 0, 0, 1][:n]
+    data[:, col("compute_s")] = 0.01
+    data[:, col("lat_deg")] = 45.123456789
+    return log
+
+
+def test_metrics_hand_computed():
+    m = compute_metrics(synthetic_log())
+    assert m.cte_rms_m == pytest.approx(math.sqrt((9 + 16) / 2), rel=1e-12)
+    assert m.cte_max_m == 4.0
+    assert m.violation_fraction["du_mps"] == 0.5
+    assert m.violation_fraction["dphi_rad"] == 0.25
+    assert m.violation_fraction["dh_m"] == 0.0
+    assert m.violation_max["du_mps"] == 3.0
+    assert m.battery_used_pct == pytest.approx(0.5)
+    assert m.qp_median_ms == pytest.approx(4.5)
+    assert m.qp_p99_ms == pytest.approx(np.percentile(np.arange(1, 9), 99))
+    assert m.fallbacks == 3 and m.waypoints_reached == 3 and m.mission_completed
+    assert m.compute_s == pytest.approx(0.04) and m.samples == 4
+    assert set(m.violation_fraction) == set(DEVIATION_BOUNDS)
+
+
+def test_csv_round_trip_keeps_ten_digits_and_integers(tmp_path):
+    log = synthetic_log()
+    path = tmp_path / "run_000.csv"
+    log.write_csv(path)
+    text = path.read_text().splitlines()
+    assert text[0] == ",".join(COLUMNS) and len(text) == 5
+    back = read_log(path)
+    assert back.columns == COLUMNS
+    np.testing.assert_allclose(back.data, log.data, rtol=1e-9, atol=0)
+    assert [p.name for p in tmp_path.iterdir()] == ["run_000.csv"]  # no temp file left
+
+
+def _settings(tmp_path, runs=3):
+    return CampaignSettings(scenario="t", mission_path=str(tmp_path / "m.plan"), runs=runs)
+
+
+def test_summary_is_derived_from_run_files(tmp_path):
+    settings = _settings(tmp_path)
+    (tmp_path / "runs").mkdir()
+    specs = draw_runs(settings)
+    m = compute_metrics(synthetic_log())
+    for spec in specs[:2]:
+        csv_path, json_path = run_paths(tmp_path, spec.index)
+        synthetic_log().write_csv(csv_path)
+        RunRecord(spec, "completed", "", 2.0, m).write(json_path)
+    csv_path, json_path = run_paths(tmp_path, 2)
+    RunRecord(specs[2], "failed", "PlantDivergence: stall", 1.0, None).write(json_path)
+    summary = summarize(tmp_path, settings)
+    json.dumps(summary, allow_nan=False)  # valid JSON, no NaN
+    assert [r["status"] for r in summary["runs"]] == ["completed", "completed", "failed"]
+    assert summary["runs"][2]["reason"] == "PlantDivergence: stall"
+    agg = summary["aggregate"]
+    assert (agg["completed"], agg["failed"], agg["runs"]) == (2, 1, 3)
+    assert agg["violation_fraction"]["du_mps"] == 0.5
+    assert agg["real_time_factor"]["mean"] == pytest.approx(0.3 / 2.0)
+    assert summary["runs"][0]["mass_scale"] == specs[0].mass_scale
+    assert completed_indices(tmp_path, 3) == {0, 1}
+    # a record claiming completion without its log is not complete
+    run_paths(tmp_path, 1)[0].unlink()
+    assert completed_indices(tmp_path, 3) == {0}

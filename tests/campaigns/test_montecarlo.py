@@ -1,0 +1,60 @@
+"""The Monte Carlo draw: seeded, independent of the run count, in range, picklable."""
+
+import pickle
+
+import numpy as np
+
+from campaigns.montecarlo import RunSpec, draw_run, draw_runs, run_seed
+from campaigns.settings import CampaignSettings
+
+
+def _settings(**kw):
+    base = dict(scenario="s", mission_path="/m.plan", wind_to_deg=30.0)
+    base.update(kw)
+    return CampaignSettings(**base)
+
+
+def test_same_seed_same_draw_and_run_i_independent_of_n():
+    a = draw_runs(_settings(seed=3, runs=5))
+    b = draw_runs(_settings(seed=3, runs=20))
+    assert a == b[:5]
+    assert draw_runs(_settings(seed=4, runs=5)) != a
+
+
+def test_run_reproduced_from_its_own_seed():
+    spec = draw_runs(_settings(seed=11, runs=4))[2]
+    assert spec.seed == run_seed(11, 2)
+    assert draw_run(2, spec.seed, 0.3, 1.0, 30.0) == spec
+
+
+def test_seeds_come_from_seedsequence_spawn():
+    children = np.random.SeedSequence(5).spawn(3)
+    expected = [int(c.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1)) for c in children]
+    assert [s.seed for s in draw_runs(_settings(seed=5, runs=3))] == expected
+
+
+def test_ranges_and_wind_components():
+    specs = draw_runs(_settings(seed=0, runs=400, uncertainty=0.3, wind_max_mps=1.0))
+    for name in ("mass_scale", "speed_scale", "inertia_scale"):
+        values = np.array([getattr(s, name) for s in specs])
+        assert values.min() >= 0.7 and values.max() <= 1.3
+        # 400 uniform draws on [0.7, 1.3]: the extremes come within 0.03 of the ends
+        assert values.min() < 0.73 and values.max() > 1.27
+    wind = np.array([s.wind_mps for s in specs])
+    assert np.all(np.abs(wind) <= 1.0) and wind.min() < -0.9 and wind.max() > 0.9
+    s = specs[0]
+    assert np.isclose(np.hypot(s.wind_north_mps, s.wind_east_mps), abs(s.wind_mps))
+    assert np.isclose(np.degrees(np.arctan2(s.wind_east_mps * np.sign(s.wind_mps),
+                                            s.wind_north_mps * np.sign(s.wind_mps))), 30.0)
+    assert len({s.turbulence_seed for s in specs}) == len(specs)
+
+
+def test_zero_uncertainty_gives_nominal_factors():
+    for s in draw_runs(_settings(runs=3, uncertainty=0.0, wind_max_mps=0.0)):
+        assert (s.mass_scale, s.speed_scale, s.inertia_scale, s.wind_mps) == (1, 1, 1, 0)
+
+
+def test_runspec_pickles():
+    spec = draw_runs(_settings(runs=1))[0]
+    assert isinstance(spec, RunSpec)
+    assert pickle.loads(pickle.dumps(spec)) == spec

@@ -1,0 +1,55 @@
+"""Campaign settings: ranges, TOML round trip, unknown keys, resume conflicts."""
+
+import pytest
+
+from campaigns.settings import CampaignSettings, SettingsError
+
+
+def _settings(**kw):
+    base = dict(scenario="landslide", mission_path="/x/landslide.plan")
+    base.update(kw)
+    return CampaignSettings(**base)
+
+
+def test_toml_round_trip(tmp_path):
+    s = _settings(seed=7, runs=3, uncertainty=0.25, wind_max_mps=0.5, wind_to_deg=12.5,
+                  turbulence=False, max_sim_time_s=30.0, controller="lqmpc",
+                  controller_dt_s=0.01, mission_path='/a "quoted"\\path.plan')
+    path = tmp_path / "campaign.toml"
+    path.write_text(s.to_toml())
+    assert CampaignSettings.from_toml(path) == s
+
+
+@pytest.mark.parametrize("field,value", [
+    ("runs", 0), ("runs", 2.5), ("seed", -1), ("uncertainty", 1.0), ("uncertainty", -0.1),
+    ("wind_max_mps", -1.0), ("controller", "pid"), ("controller_dt_s", 0.015),
+    ("controller_dt_s", 0.0), ("max_sim_time_s", -5.0), ("max_sim_time_s", float("nan")),
+])
+def test_out_of_range_is_an_error(field, value):
+    with pytest.raises(SettingsError, match=field.split("_")[0]):
+        _settings(**{field: value})
+
+
+def test_controller_dt_multiples_of_plant_step_accepted():
+    assert _settings(controller_dt_s=0.05).controller_dt_s == 0.05
+    assert _settings(controller_dt_s=0.01).controller_dt_s == 0.01
+
+
+def test_unknown_key_is_an_error(tmp_path):
+    path = tmp_path / "c.toml"
+    path.write_text(_settings().to_toml() + "wind_gust = 3\n")
+    with pytest.raises(SettingsError, match="unknown key 'wind_gust'"):
+        CampaignSettings.from_toml(path)
+
+
+def test_missing_required_key(tmp_path):
+    path = tmp_path / "c.toml"
+    path.write_text('[campaign]\nscenario = "x"\n')
+    with pytest.raises(SettingsError, match="mission_path"):
+        CampaignSettings.from_toml(path)
+
+
+def test_resume_conflicts_ignore_run_count():
+    a = _settings(runs=5)
+    assert a.resume_conflicts(_settings(runs=20)) == []
+    assert a.resume_conflicts(_settings(seed=1)) == ["seed"]
