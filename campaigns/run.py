@@ -125,8 +125,6 @@ def _check_out(out: Path, settings: CampaignSettings) -> None:
 
 
 def _connect_dask(address: str):
-    if "://" not in address:
-        raise UsageError(f"--dask {address!r}: expected an address like tcp://host:8786")
     try:
         from distributed import Client
     except ImportError:
@@ -145,6 +143,8 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
         if args.workers < 0:
             raise UsageError(f"--workers: expected an integer >= 0, got {args.workers}")
+        if args.dask is not None and "://" not in args.dask:
+            raise UsageError(f"--dask {args.dask!r}: expected an address like tcp://host:8786")
         settings = _settings_from_args(args)
         if args.inject_divergence is not None and not (
                 0 <= args.inject_divergence < settings.runs):
