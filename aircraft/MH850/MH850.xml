@@ -15,10 +15,20 @@
     <reference refID="BeardMcLain2012" author="R. W. Beard, T. W. McLain" title="Small Unmanned Aircraft: Theory and Practice, appendix E" date="2012"/>
   </fileheader>
 
+  <!-- The paper's assumptions: rigid body, flat non-rotating Earth.  WGS-84 shape, no
+       rotation (which also keeps the position still while trim holds the airframe). -->
+  <planet name="Earth, non-rotating">
+    <semimajor_axis unit="M"> 6378137.0 </semimajor_axis>
+    <semiminor_axis unit="M"> 6356752.314245 </semiminor_axis>
+    <rotation_rate unit="RAD/SEC"> 0.0 </rotation_rate>
+    <GM unit="FT3/SEC2"> 14.0764417572E15 </GM>
+    <J2> 0.0 </J2>
+  </planet>
+
   <metrics>
-    <wingarea unit="M2"> 0.15234 </wingarea>
+    <wingarea unit="M2"> 0.15272 </wingarea>
     <wingspan unit="M"> 0.85 </wingspan>
-    <chord unit="M"> 0.17922 </chord>
+    <chord unit="M"> 0.17968 </chord>
     <htailarea unit="M2"> 0.0 </htailarea>
     <htailarm unit="M"> 0.0 </htailarm>
     <vtailarea unit="M2"> 0.0 </vtailarea>
@@ -77,7 +87,7 @@
     <function name="aero/function/CD0">
       <description>Zero-lift drag: X8 C_D0 = 0.0197 plus payload, fuselage and low-Reynolds
         increment, calibrated to the paper's 70 min endurance (see README)</description>
-      <value> 0.0580 </value>
+      <value> 0.0594 </value>
     </function>
 
     <axis name="DRAG">

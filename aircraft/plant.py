@@ -1,0 +1,340 @@
+"""The MH850 plant: a JSBSim ``FGFDMExec`` stepped at 0.01 s, SI in and out.
+
+Configure, then build, then step::
+
+    plant = Plant(PlantSettings(latitude_deg=45.5, longitude_deg=9.8, heading_deg=90.0))
+    plant.run(Command(throttle=plant.trim_result.throttle,
+                      elevator=plant.trim_result.elevator, aileron=0.0), steps=10)
+    state = plant.state  # PlantState, SI
+
+The plant starts in wings-level trim at the requested airspeed (relative to the air) and
+altitude, with the steady wind and the Dryden turbulence of ``settings.wind``; the battery
+is integrated every step from the propeller torque and speed.  A diverging flight (NaN,
+ground contact, stall or departure) raises :class:`PlantDivergence` naming the limit.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+from . import properties as P
+from .battery import Battery, BatteryParameters
+from .earth import LocalTangentPlane
+from .model import PLANT_DT_S, ModelScales, load_fdm
+from .trim import TrimResult, level_state, set_rigid_body_state, settle_propeller, trim_wings_level
+from .wind import TURBULENCE_TYPES, WindSettings
+
+__all__ = ["Command", "DivergenceLimits", "Plant", "PlantDivergence", "PlantSettings", "PlantState"]
+
+
+@dataclass(frozen=True, slots=True)
+class Command:
+    """Actuator commands: throttle 0..1; elevator and aileron normalized to full elevon
+    travel (the FCS saturates them at +-0.2)."""
+
+    throttle: float
+    elevator: float
+    aileron: float
+
+
+@dataclass(frozen=True)
+class DivergenceLimits:
+    """Where a flight is declared diverged (SI)."""
+
+    min_altitude_agl_m: float = 1.0
+    max_alpha_rad: float = 0.35
+    min_alpha_rad: float = -0.30
+    max_abs_phi_rad: float = 1.2
+    max_abs_theta_rad: float = 0.9
+    min_airspeed_mps: float = 5.0
+
+
+@dataclass(frozen=True)
+class PlantSettings:
+    """Initial condition, parameter scales, wind and battery of one flight.
+
+    ``origin_*`` is the point that ``north_m`` / ``east_m`` are measured from (the
+    mission's home); NaN means the start point.
+    """
+
+    latitude_deg: float = 45.0
+    longitude_deg: float = 9.0
+    altitude_m: float = 100.0
+    airspeed_mps: float = 13.5
+    heading_deg: float = 0.0
+    origin_latitude_deg: float = math.nan
+    origin_longitude_deg: float = math.nan
+    mass_scale: float = 1.0
+    inertia_scale: float = 1.0
+    wind: WindSettings = field(default_factory=WindSettings)
+    battery: BatteryParameters = field(default_factory=BatteryParameters)
+    limits: DivergenceLimits = field(default_factory=DivergenceLimits)
+    jsbsim_output_csv: str = ""
+
+    def __post_init__(self) -> None:
+        if not -90.0 < self.latitude_deg < 90.0:
+            raise ValueError(f"latitude_deg must be in (-90, 90), got {self.latitude_deg!r}")
+        if not -180.0 <= self.longitude_deg <= 180.0:
+            raise ValueError(f"longitude_deg must be in [-180, 180], got {self.longitude_deg!r}")
+        if not 5.0 <= self.altitude_m <= 5000.0:
+            raise ValueError(f"altitude_m must be in [5, 5000], got {self.altitude_m!r}")
+        if not 5.0 < self.airspeed_mps <= 40.0:
+            raise ValueError(f"airspeed_mps must be in (5, 40], got {self.airspeed_mps!r}")
+        if not math.isfinite(self.heading_deg):
+            raise ValueError("heading_deg must be finite")
+        ModelScales(self.mass_scale, self.inertia_scale)  # validates the scales
+
+
+@dataclass(frozen=True, slots=True)
+class PlantState:
+    """The aircraft state in SI.  ``u, v, w`` are body-axis components of the velocity
+    relative to the air (the paper's airspeed components); ``v_north/east/down`` is the
+    velocity over the ground; ``north_m, east_m`` are about the settings' origin."""
+
+    time_s: float
+    u_mps: float
+    v_mps: float
+    w_mps: float
+    alpha_rad: float
+    beta_rad: float
+    theta_rad: float
+    q_radps: float
+    h_m: float
+    p_radps: float
+    r_radps: float
+    phi_rad: float
+    psi_rad: float
+    north_m: float
+    east_m: float
+    lat_deg: float
+    lon_deg: float
+    airspeed_mps: float
+    v_north_mps: float
+    v_east_mps: float
+    v_down_mps: float
+    throttle: float
+    elevon_left: float
+    elevon_right: float
+    propeller_rpm: float
+    propeller_torque_nm: float
+    battery_soc_pct: float
+    battery_current_a: float
+    battery_voltage_v: float
+
+    @property
+    def longitudinal(self) -> np.ndarray:
+        """``[u, alpha, theta, q, h]``, the SMPC's longitudinal state."""
+        return np.array([self.u_mps, self.alpha_rad, self.theta_rad, self.q_radps, self.h_m])
+
+    @property
+    def lateral(self) -> np.ndarray:
+        """``[v, p, r, phi]``, the SMPC's lateral-directional state."""
+        return np.array([self.v_mps, self.p_radps, self.r_radps, self.phi_rad])
+
+    def as_dict(self) -> dict[str, float]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+class PlantDivergence(RuntimeError):
+    """The flight left the envelope; ``reason`` names the limit, ``time_s`` when."""
+
+    def __init__(self, reason: str, time_s: float) -> None:
+        super().__init__(f"plant diverged at t = {time_s:.2f} s: {reason}")
+        self.reason = reason
+        self.time_s = time_s
+
+
+def _ned_to_body(vector_ned: tuple[float, float, float], phi: float, theta: float,
+                 psi: float) -> np.ndarray:
+    """``C_bn v``, the 3-2-1 Euler rotation from north-east-down to body axes."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    c_bn = np.array([
+        [ct * cp, ct * sp, -st],
+        [sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct],
+        [cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct],
+    ])
+    return c_bn @ np.asarray(vector_ned, dtype=float)
+
+
+_OUTPUT_DIRECTIVE = """<?xml version="1.0"?>
+<output name="{path}" type="CSV" rate="{rate_hz}">
+  <simulation> ON </simulation>
+  <atmosphere> ON </atmosphere>
+  <velocities> ON </velocities>
+  <position> ON </position>
+  <rates> ON </rates>
+  <forces> ON </forces>
+  <moments> ON </moments>
+  <fcs> ON </fcs>
+  <propulsion> ON </propulsion>
+</output>
+"""
+
+
+class Plant:
+    """One MH850 flight in its own ``FGFDMExec`` (never shared, never pickled).
+
+    Parameters
+    ----------
+    settings : PlantSettings
+        Start point, airspeed, heading, scales, wind, battery, limits.
+    """
+
+    dt_s = PLANT_DT_S
+
+    def __init__(self, settings: PlantSettings = PlantSettings()) -> None:
+        self.settings = settings
+        self.fdm = fdm = load_fdm(ModelScales(settings.mass_scale, settings.inertia_scale))
+        self.trim_result: TrimResult = trim_wings_level(
+            fdm, settings.airspeed_mps, settings.altitude_m, settings.battery)
+        self._plane = LocalTangentPlane(
+            settings.latitude_deg if math.isnan(settings.origin_latitude_deg)
+            else settings.origin_latitude_deg,
+            settings.longitude_deg if math.isnan(settings.origin_longitude_deg)
+            else settings.origin_longitude_deg)
+        self._start(settings)
+        self.battery = Battery(settings.battery)
+        self._limits = settings.limits
+        self._min_h_ft = settings.limits.min_altitude_agl_m * P.FT_PER_M
+        self._min_vt_fps = settings.limits.min_airspeed_mps * P.FT_PER_M
+        self._steps = 0
+        self._last_command: Command | None = None
+
+    def _start(self, settings: PlantSettings) -> None:
+        """Trimmed start with the steady wind: ground velocity = air velocity + wind."""
+        fdm, trim = self.fdm, self.trim_result
+        psi = math.radians(settings.heading_deg)
+        wind_ned = (settings.wind.north_mps, settings.wind.east_mps, 0.0)
+        x = level_state(trim.airspeed_mps, trim.altitude_m, trim.alpha_rad)
+        x[0:3] += _ned_to_body(wind_ned, 0.0, trim.theta_rad, psi)
+        set_rigid_body_state(fdm, x, psi, settings.latitude_deg, settings.longitude_deg)
+        fdm[P.WIND_NORTH_FPS] = settings.wind.north_mps * P.FT_PER_M
+        fdm[P.WIND_EAST_FPS] = settings.wind.east_mps * P.FT_PER_M
+        fdm[P.WIND_DOWN_FPS] = 0.0
+        if settings.wind.turbulence_on:
+            fdm[P.TURB_TYPE] = TURBULENCE_TYPES[settings.wind.turbulence]
+            fdm[P.TURB_WIND_20FT_FPS] = settings.wind.turbulence_wind_20ft_mps * P.FT_PER_M
+            fdm[P.TURB_SEVERITY] = settings.wind.turbulence_severity
+        else:
+            fdm[P.TURB_TYPE] = 0
+        fdm[P.RANDOM_SEED] = settings.wind.turbulence_seed
+        # read back what was written: a mistyped or read-only property would be silent
+        for name, expected in ((P.WIND_NORTH_FPS, settings.wind.north_mps * P.FT_PER_M),
+                               (P.WIND_EAST_FPS, settings.wind.east_mps * P.FT_PER_M)):
+            if abs(fdm[name] - expected) > 1e-9:
+                raise RuntimeError(f"JSBSim did not take {name} = {expected}")
+        settle_propeller(fdm, trim.throttle, trim.elevator, 0.0)
+        fdm.set_sim_time(0.0)
+        if settings.jsbsim_output_csv:
+            self._enable_csv(Path(settings.jsbsim_output_csv))
+
+    def _enable_csv(self, path: Path) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile("w", suffix=".xml", delete=False) as directive:
+            directive.write(_OUTPUT_DIRECTIVE.format(path=path.resolve(), rate_hz=10))
+        self.fdm.set_output_directive(directive.name)
+        self.fdm.enable_output()
+        Path(directive.name).unlink()
+
+    # --- stepping -------------------------------------------------------------------------
+    def _apply(self, command) -> None:
+        fdm = self.fdm
+        throttle = min(max(float(command.throttle), 0.0), 1.0)
+        fdm[P.THROTTLE_CMD] = throttle
+        fdm[P.ELEVATOR_CMD] = float(command.elevator)
+        fdm[P.AILERON_CMD] = float(command.aileron)
+
+    def run(self, command, steps: int = 1) -> None:
+        """Hold ``command`` for ``steps`` plant steps of 0.01 s.
+
+        Raises
+        ------
+        PlantDivergence
+            On NaN, ground contact, stall or departure.
+        """
+        self._apply(command)
+        fdm, battery, limits = self.fdm, self.battery, self._limits
+        dt = self.dt_s
+        for _ in range(steps):
+            fdm.run()
+            torque_nm = -fdm[P.PROP_TORQUE_FTLB] * P.NM_PER_FTLB
+            battery.step(torque_nm, fdm[P.PROP_RPM] * P.RPM_TO_RADPS, dt)
+            alpha = fdm[P.ALPHA_RAD]
+            if not (limits.min_alpha_rad < alpha < limits.max_alpha_rad) \
+                    or fdm[P.H_AGL_FT] < self._min_h_ft \
+                    or abs(fdm[P.PHI_RAD]) > limits.max_abs_phi_rad \
+                    or abs(fdm[P.THETA_RAD]) > limits.max_abs_theta_rad \
+                    or fdm[P.VTRUE_FPS] < self._min_vt_fps:
+                raise PlantDivergence(self._divergence_reason(), fdm[P.SIM_TIME_S])
+        self._steps += steps
+
+    step = run
+
+    def _divergence_reason(self) -> str:
+        fdm, limits = self.fdm, self._limits
+        alpha = fdm[P.ALPHA_RAD]
+        h_m = fdm[P.H_AGL_FT] * P.M_PER_FT
+        if any(math.isnan(fdm[name]) for name in (P.ALPHA_RAD, P.H_AGL_FT, P.U_FPS)):
+            return "state is NaN"
+        if h_m < limits.min_altitude_agl_m:
+            return f"ground contact (altitude {h_m:.2f} m above ground)"
+        if alpha >= limits.max_alpha_rad or alpha <= limits.min_alpha_rad:
+            return f"stall (alpha {math.degrees(alpha):.1f} deg)"
+        if fdm[P.VTRUE_FPS] < self._min_vt_fps:
+            return f"airspeed {fdm[P.VTRUE_FPS] * P.M_PER_FT:.1f} m/s below the limit"
+        return (f"departure (roll {math.degrees(fdm[P.PHI_RAD]):.0f} deg, "
+                f"pitch {math.degrees(fdm[P.THETA_RAD]):.0f} deg)")
+
+    # --- state ----------------------------------------------------------------------------
+    @property
+    def time_s(self) -> float:
+        return self.fdm[P.SIM_TIME_S]
+
+    @property
+    def state(self) -> PlantState:
+        fdm, m = self.fdm, P.M_PER_FT
+        lat, lon = fdm[P.LAT_GEOD_DEG], fdm[P.LON_DEG]
+        north, east = self._plane.to_local(lat, lon)
+        psi = fdm[P.PSI_RAD]
+        return PlantState(
+            time_s=fdm[P.SIM_TIME_S],
+            u_mps=fdm[P.U_AERO_FPS] * m,
+            v_mps=fdm[P.V_AERO_FPS] * m,
+            w_mps=fdm[P.W_AERO_FPS] * m,
+            alpha_rad=fdm[P.ALPHA_RAD],
+            beta_rad=fdm[P.BETA_RAD],
+            theta_rad=fdm[P.THETA_RAD],
+            q_radps=fdm[P.Q_RADPS],
+            h_m=fdm[P.H_SL_FT] * m,
+            p_radps=fdm[P.P_RADPS],
+            r_radps=fdm[P.R_RADPS],
+            phi_rad=fdm[P.PHI_RAD],
+            psi_rad=psi - 2.0 * math.pi if psi > math.pi else psi,
+            north_m=north,
+            east_m=east,
+            lat_deg=lat,
+            lon_deg=lon,
+            airspeed_mps=fdm[P.VTRUE_FPS] * m,
+            v_north_mps=fdm[P.V_NORTH_FPS] * m,
+            v_east_mps=fdm[P.V_EAST_FPS] * m,
+            v_down_mps=fdm[P.V_DOWN_FPS] * m,
+            throttle=fdm[P.THROTTLE_POS],
+            elevon_left=fdm[P.ELEVON_LEFT_POS],
+            elevon_right=fdm[P.ELEVON_RIGHT_POS],
+            propeller_rpm=fdm[P.PROP_RPM],
+            propeller_torque_nm=-fdm[P.PROP_TORQUE_FTLB] * P.NM_PER_FTLB,
+            battery_soc_pct=self.battery.soc_pct,
+            battery_current_a=self.battery.current_a,
+            battery_voltage_v=self.battery.voltage_v,
+        )
+
+    @property
+    def trim_command(self) -> Command:
+        return Command(self.trim_result.throttle, self.trim_result.elevator, 0.0)
