@@ -30,7 +30,7 @@ COLUMNS: tuple[str, ...] = (
     "dv_mps", "dp_radps", "dr_radps", "dphi_rad",
     "throttle_cmd", "elevator_cmd", "aileron_cmd",
     "throttle", "elevon_left", "elevon_right",
-    "cte_m", "active_waypoint", "leg_index", "phase", "mission_done",
+    "cte_m", "active_waypoint", "leg_index", "phase", "waypoints_reached", "mission_done",
     "battery_soc_pct", "battery_current_a", "battery_voltage_v",
     "qp_long_status", "qp_long_iterations", "qp_long_solve_s",
     "qp_lat_status", "qp_lat_iterations", "qp_lat_solve_s",
@@ -40,7 +40,8 @@ COLUMNS: tuple[str, ...] = (
 #: Columns holding wall-clock measurements: they differ between two runs of the same seed.
 TIMING_COLUMNS: tuple[str, ...] = ("qp_long_solve_s", "qp_lat_solve_s", "compute_s", "wall_s")
 
-_INTEGER_COLUMNS = frozenset({"active_waypoint", "leg_index", "phase", "mission_done",
+_INTEGER_COLUMNS = frozenset({"active_waypoint", "leg_index", "phase", "waypoints_reached",
+                              "mission_done",
                               "qp_long_status", "qp_long_iterations", "qp_lat_status",
                               "qp_lat_iterations", "qp_solves", "fallbacks"})
 

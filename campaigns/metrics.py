@@ -9,8 +9,8 @@
 * Battery used: ``soc(0) - soc(end)``, percentage points of the stated total energy.
 * QP effort: median and 99th percentile of the logged solve times of the QPs, in ms;
   fallbacks: number of autopilot steps that used the fallback law.
-* Waypoints reached: the highest waypoint index the guidance moved past, plus one when the
-  mission is done.
+* Waypoints reached: the guidance's count of waypoints reached (proximity circle entered
+  or finish line crossed), last row of the log.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ DEVIATION_BOUNDS: dict[str, float] = {
     "dv_mps": 2.0, "dp_radps": 0.1, "dr_radps": 0.1, "dphi_rad": 0.1,
 }
 
-#: Code of the straight-leg phase in the log's ``phase`` column (see ``campaigns.sil``).
+#: Code of the straight-leg phase in the log's ``phase`` column (``guidance.waypoints.Phase``).
 STRAIGHT_PHASE = 2
 
 
@@ -103,7 +103,7 @@ def compute_metrics(log: FlightLog) -> RunMetrics:
     solves = np.concatenate([log["qp_long_solve_s"], log["qp_lat_solve_s"]])
     solves = solves[np.isfinite(solves) & (solves > 0)] * 1e3
     done = bool(log["mission_done"][-1] > 0)
-    reached = int(np.max(log["active_waypoint"])) + (1 if done else 0)
+    reached = int(log["waypoints_reached"][-1])
     return RunMetrics(
         sim_time_s=float(log["time_s"][-1]),
         samples=len(log),

@@ -73,6 +73,7 @@ class RunRecord:
             sim = self.metrics.sim_time_s
             out["real_time_factor"] = (sim / self.wall_time_s
                                        if self.wall_time_s > 0 else float("nan"))
+            out["wall_per_sim"] = self.wall_time_s / sim if sim > 0 else float("nan")
             out["compute_per_sim_s"] = (self.metrics.compute_s / sim
                                         if sim > 0 else float("nan"))
         out.update(self.extra)

@@ -56,6 +56,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="wind intensity drawn in +-MPS (default 1.0)")
     p.add_argument("--wind-direction", type=float, default=None, metavar="DEG",
                    help="wind toward DEG clockwise from north (default: the mission's)")
+    p.add_argument("--turbulence", type=float, default=None, metavar="W20",
+                   help="Dryden turbulence intensity, wind speed at 20 ft in m/s "
+                        "(default 1.0; 0 or --no-turbulence: steady wind only)")
     p.add_argument("--no-turbulence", action="store_true", help="steady wind only")
     p.add_argument("--max-sim-time", type=float, default=None, metavar="S",
                    help="stop each run at S simulated seconds (default 0: mission end)")
@@ -84,10 +87,11 @@ def _settings_from_args(args: argparse.Namespace) -> CampaignSettings:
     overrides = {"runs": args.runs, "controller": args.controller, "seed": args.seed,
                  "uncertainty": args.uncertainty, "wind_max_mps": args.wind_max,
                  "wind_to_deg": args.wind_direction, "max_sim_time_s": args.max_sim_time,
-                 "controller_dt_s": args.controller_dt}
+                 "controller_dt_s": args.controller_dt,
+                 "turbulence_w20_mps": args.turbulence}
     base.update({k: v for k, v in overrides.items() if v is not None})
     if args.no_turbulence:
-        base["turbulence"] = False
+        base["turbulence_w20_mps"] = 0.0
     if args.controller_dt is None and (args.controller is not None or "controller_dt_s"
                                        not in base):
         base["controller_dt_s"] = CONTROLLERS[base.get("controller", "smpc")]

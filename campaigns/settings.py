@@ -60,8 +60,10 @@ class CampaignSettings:
     wind_to_deg : float
         Fixed wind direction of the mission: where the air moves toward, degrees clockwise
         from north. A negative intensity blows the other way.
-    turbulence : bool
-        JSBSim Dryden turbulence on (seeded per run) in addition to the steady wind.
+    turbulence_w20_mps : float
+        JSBSim Dryden (MIL-F-8785C) turbulence in addition to the steady wind: the
+        low-altitude intensity parameter, wind speed at 20 ft (sigma_w = 0.1 W20, about
+        0.14 m/s horizontal at 100 m for the default 1 m/s); 0 turns it off. Seeded per run.
     max_sim_time_s : float
         0: fly each run to the end of its mission (a run that has not finished after
         twice the nominal mission time plus 600 s fails). > 0: stop every run at this
@@ -77,7 +79,7 @@ class CampaignSettings:
     uncertainty: float = 0.3
     wind_max_mps: float = 1.0
     wind_to_deg: float = 0.0
-    turbulence: bool = True
+    turbulence_w20_mps: float = 1.0
     max_sim_time_s: float = 0.0
 
     def __post_init__(self) -> None:
@@ -109,8 +111,9 @@ class CampaignSettings:
             )
         if not math.isfinite(self.wind_to_deg):
             raise SettingsError(f"wind direction: expected degrees, got {self.wind_to_deg!r}")
-        if not isinstance(self.turbulence, bool):
-            raise SettingsError(f"turbulence: expected true or false, got {self.turbulence!r}")
+        if not (math.isfinite(self.turbulence_w20_mps) and 0.0 <= self.turbulence_w20_mps <= 30.0):
+            raise SettingsError(
+                f"turbulence: expected W20 in [0, 30] m/s, got {self.turbulence_w20_mps!r}")
         if not (math.isfinite(self.max_sim_time_s) and self.max_sim_time_s >= 0.0):
             raise SettingsError(
                 f"max-sim-time: expected seconds >= 0 (0: to mission end), "

@@ -27,6 +27,7 @@ def synthetic_log(n=4):
     data[:, col("qp_lat_solve_s")] = [5e-3, 6e-3, 7e-3, 8e-3][:n]
     data[:, col("fallbacks")] = [0, 1, 0, 2][:n]
     data[:, col("active_waypoint")] = [0, 1, 1, 2][:n]
+    data[:, col("waypoints_reached")] = [1, 2, 2, 3][:n]
     data[:, col("mission_done")] = [0, 0, 0, 1][:n]
     data[:, col("compute_s")] = 0.01
     data[:, col("lat_deg")] = 45.123456789

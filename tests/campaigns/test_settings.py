@@ -13,7 +13,7 @@ def _settings(**kw):
 
 def test_toml_round_trip(tmp_path):
     s = _settings(seed=7, runs=3, uncertainty=0.25, wind_max_mps=0.5, wind_to_deg=12.5,
-                  turbulence=False, max_sim_time_s=30.0, controller="lqmpc",
+                  turbulence_w20_mps=0.0, max_sim_time_s=30.0, controller="lqmpc",
                   controller_dt_s=0.01, mission_path='/a "quoted"\\path.plan')
     path = tmp_path / "campaign.toml"
     path.write_text(s.to_toml())

@@ -1,0 +1,117 @@
+"""Cost of the SIL loop: against bare JSBSim stepping, in real-time factor, and over workers.
+
+:func:`run_benchmarks` measures, on one core of this machine:
+
+* ``sil``: one run of the scenario (nominal aircraft, wind and turbulence of run 0), the whole
+  SIL loop (plant, battery, guidance, heading loop, autopilot QPs, 10 Hz log) for
+  ``sim_time_s`` simulated seconds (0: to the end of the mission), giving the real-time
+  factor ``sim_time / wall_time`` and the share of the wall time spent in the autopilot;
+* ``bare_jsbsim``: the same trimmed aircraft in its ``FGFDMExec`` stepped ``fdm.run()`` the
+  same number of times with a constant command and nothing else (no battery, no state
+  reads, no divergence checks);
+* ``sil_over_bare``: the ratio of the two wall times, what the loop costs over JSBSim;
+* optionally ``scaling``: a short campaign's wall time with 1 and 2 worker processes.
+
+The lead's ``scripts/benchmark.py`` calls this and prints the dict.
+"""
+
+from __future__ import annotations
+
+import io
+import tempfile
+import time
+from dataclasses import replace
+
+__all__ = ["run_benchmarks", "bare_jsbsim_seconds"]
+
+
+def bare_jsbsim_seconds(plant, steps: int) -> float:
+    """Wall time of ``steps`` bare ``fdm.run()`` calls on ``plant``'s trimmed FGFDMExec."""
+    from aircraft import properties as P
+
+    fdm = plant.fdm
+    trim = plant.trim_result
+    fdm[P.THROTTLE_CMD] = trim.throttle
+    fdm[P.ELEVATOR_CMD] = trim.elevator
+    fdm[P.AILERON_CMD] = 0.0
+    run = fdm.run
+    start = time.perf_counter()
+    for _ in range(steps):
+        run()
+    return time.perf_counter() - start
+
+
+def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s: float = 0.0,
+                   seed: int = 0, scaling_runs: int = 0,
+                   scaling_sim_time_s: float = 120.0) -> dict:
+    """Measure the SIL loop (see the module docstring); returns a JSON-able dict.
+
+    Parameters
+    ----------
+    scenario : str
+        Mission name or file.
+    controller : str
+        ``smpc`` (at 0.1 s) or ``lqmpc`` (at 0.01 s).
+    sim_time_s : float
+        Simulated time of the measured flight; 0 flies the whole mission.
+    seed : int
+        Campaign seed whose run 0 gives the wind direction's turbulence seed.
+    scaling_runs : int
+        If > 0, also time a campaign of this many runs of ``scaling_sim_time_s`` each with
+        1 and with 2 worker processes.
+    """
+    from aircraft.plant import Plant
+
+    from campaigns import sil
+    from campaigns.compare_controllers import comparison_spec
+    from campaigns.scenarios import resolve_scenario
+    from campaigns.settings import CONTROLLERS, PLANT_DT_S, CampaignSettings
+
+    sc = resolve_scenario(scenario)
+    settings = CampaignSettings(scenario=sc.name, mission_path=str(sc.path),
+                                controller=controller, controller_dt_s=CONTROLLERS[controller],
+                                seed=seed, runs=1, wind_to_deg=sc.wind_to_deg,
+                                max_sim_time_s=sim_time_s)
+    spec = comparison_spec(settings, wind_mps=1.0)
+    sil.make_autopilot(controller, settings.controller_dt_s)  # load the design outside timing
+    sil.mission_for(settings.mission_path)
+
+    start = time.perf_counter()
+    flight = sil.fly(settings, spec)
+    sil_wall = time.perf_counter() - start
+    log = flight.log
+    sim = float(log["time_s"][-1])
+    steps = int(round(sim / PLANT_DT_S))
+    compute = float(log["compute_s"].sum())
+
+    plant = Plant(sil.plant_settings_for(settings, spec, sil.mission_for(settings.mission_path)))
+    bare = bare_jsbsim_seconds(plant, steps)
+    result = {
+        "scenario": sc.name,
+        "controller": controller,
+        "controller_dt_s": settings.controller_dt_s,
+        "sim_time_s": sim,
+        "plant_steps": steps,
+        "sil_wall_s": sil_wall,
+        "real_time_factor": sim / sil_wall,
+        "autopilot_s": compute,
+        "autopilot_share_of_wall": compute / sil_wall,
+        "bare_jsbsim_wall_s": bare,
+        "bare_jsbsim_steps_per_s": steps / bare,
+        "sil_over_bare": sil_wall / bare,
+        "mission_completed": bool(log["mission_done"][-1] > 0),
+    }
+    if scaling_runs > 0:
+        from campaigns.runner import run_campaign
+
+        campaign = replace(settings, runs=scaling_runs, max_sim_time_s=scaling_sim_time_s)
+        walls = {}
+        for workers in (1, 2):
+            with tempfile.TemporaryDirectory(prefix="mh850-bench-") as tmp:
+                t0 = time.perf_counter()
+                run_campaign(campaign, tmp, workers=workers, progress_stream=io.StringIO())
+                walls[workers] = time.perf_counter() - t0
+        result["scaling"] = {"runs": scaling_runs, "sim_time_s_per_run": scaling_sim_time_s,
+                             "wall_s_1_worker": walls[1], "wall_s_2_workers": walls[2],
+                             "speedup_2_workers": walls[1] / walls[2]}
+    return result

@@ -1,0 +1,272 @@
+"""The software-in-the-loop flight: JSBSim plant, guidance, heading loop and autopilot.
+
+One flight, multi-rate as in the paper:
+
+* the plant (``aircraft.plant.Plant``) integrates at 0.01 s with the run's mass and inertia
+  factors, steady wind along the mission's direction and seeded Dryden turbulence, and
+  integrates the battery every step;
+* every 0.1 s the guidance reads the navigation state and gives ``u_ref, h_ref, psi_ref``,
+  and the heading PID turns ``psi_ref`` into ``phi_ref``;
+* every ``controller_dt_s`` (0.1 s for the SMPC, 0.01 s for the LQMPC) the autopilot solves
+  its QPs and gives throttle, elevator and aileron, held by the plant until the next step;
+* every 0.1 s a log row is written (:data:`campaigns.flight_log.COLUMNS`).
+
+The flight starts at the mission's first waypoint, heading for the second, trimmed
+wings-level at 13.5 m/s x speed factor and the first waypoint's altitude, and ends when the
+guidance says the mission is done (or at the time cap). The Python glue per control step is
+a few state reads and one log row; the QP dominates.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from campaigns.flight_log import COLUMNS, FlightLog
+from campaigns.montecarlo import RunSpec
+from campaigns.settings import LOG_DT_S, PLANT_DT_S, CampaignSettings
+
+__all__ = ["Flight", "fly", "NOMINAL_AIRSPEED_MPS", "time_cap_s", "plant_settings_for",
+           "guidance_settings_for", "make_autopilot"]
+
+#: Trim airspeed of the paper, m/s (scaled per run by the speed factor).
+NOMINAL_AIRSPEED_MPS = 13.5
+#: Guidance and heading-loop period, s.
+GUIDANCE_DT_S = 0.1
+
+
+_COL = {name: i for i, name in enumerate(COLUMNS)}
+
+# Per-process caches: a worker loads the mission and the offline design once, not per run.
+_MISSIONS: dict = {}
+_DESIGNS: dict = {}
+
+
+@dataclass(frozen=True)
+class Flight:
+    """A flown run: its 10 Hz log and a few facts for its record."""
+
+    log: FlightLog
+    extra: dict = field(default_factory=dict)
+
+
+class _Command:
+    """A fixed command (used by the fault injection of tests)."""
+
+    __slots__ = ("throttle", "elevator", "aileron")
+
+    def __init__(self, throttle: float, elevator: float, aileron: float) -> None:
+        self.throttle, self.elevator, self.aileron = throttle, elevator, aileron
+
+
+def mission_for(path: str):
+    """The mission at ``path`` (cached per process)."""
+    if path not in _MISSIONS:
+        from guidance.mission_files import load_mission
+
+        _MISSIONS[path] = load_mission(path)
+    return _MISSIONS[path]
+
+
+def path_length_m(mission) -> float:
+    """Length of the polyline through the mission's waypoints, m."""
+    return float(mission.path_length_m)
+
+
+def time_cap_s(settings: CampaignSettings, spec: RunSpec, mission) -> float:
+    """Simulated-time limit: ``max_sim_time_s`` if set, else twice the nominal mission time
+    (path length over the run's airspeed) plus 600 s."""
+    if settings.max_sim_time_s > 0:
+        return settings.max_sim_time_s
+    speed = NOMINAL_AIRSPEED_MPS * spec.speed_scale
+    return 2.0 * path_length_m(mission) / speed + 600.0
+
+
+def make_autopilot(controller: str, dt_s: float):
+    """A fresh autopilot (fresh solver state: a run never depends on the runs before it in
+    the same worker); the offline design is loaded once per process."""
+    key = (controller, round(dt_s, 6))
+    if key not in _DESIGNS:
+        if controller == "smpc":
+            from smpc_autopilot.design import design_smpc
+            from smpc_autopilot.settings import SMPCSettings
+
+            _DESIGNS[key] = design_smpc(SMPCSettings(dt_s=dt_s))
+        else:
+            _DESIGNS[key] = None
+    if controller == "smpc":
+        from smpc_autopilot.autopilot import SMPCAutopilot
+
+        return SMPCAutopilot(_DESIGNS[key])
+    from smpc_autopilot.lqmpc import LQMPCAutopilot
+
+    return LQMPCAutopilot(dt_s=dt_s)
+
+
+def guidance_settings_for(airspeed_mps: float):
+    """The default guidance at the run's cruise airspeed; the heading reference's turn-rate
+    limit is lowered to 90 % of what the bank limit allows when a fast run cannot reach
+    the default 20 deg/s (``g tan(30 deg) / V`` is 18.5 deg/s at 17.5 m/s)."""
+    from guidance.settings import GuidanceSettings
+
+    base = GuidanceSettings()
+    reachable = math.degrees(GuidanceSettings(airspeed_mps=airspeed_mps,
+                                              turn_rate_limit_dps=1.0).max_turn_rate_radps)
+    return GuidanceSettings(airspeed_mps=airspeed_mps,
+                            turn_rate_limit_dps=min(base.turn_rate_limit_dps, 0.9 * reachable))
+
+
+def plant_settings_for(settings: CampaignSettings, spec: RunSpec, mission):
+    """Plant start: at the first waypoint (its altitude above home taken as the altitude, so
+    every mission starts at the paper's h0 = 100 m), heading for the second, trimmed at
+    13.5 m/s x speed factor; north/east about the mission's home."""
+    from aircraft.plant import PlantSettings
+    from aircraft.wind import WindSettings
+
+    wp0, wp1 = mission.waypoints[0], mission.waypoints[1]
+    heading = math.degrees(math.atan2(wp1.east_m - wp0.east_m, wp1.north_m - wp0.north_m))
+    return PlantSettings(
+        latitude_deg=wp0.lat_deg, longitude_deg=wp0.lon_deg, altitude_m=wp0.altitude_m,
+        airspeed_mps=NOMINAL_AIRSPEED_MPS * spec.speed_scale, heading_deg=heading,
+        origin_latitude_deg=mission.home_lat_deg, origin_longitude_deg=mission.home_lon_deg,
+        mass_scale=spec.mass_scale, inertia_scale=spec.inertia_scale,
+        wind=WindSettings(toward_deg=spec.wind_to_deg, intensity_mps=spec.wind_mps,
+                          turbulence="milspec" if settings.turbulence_w20_mps > 0 else "none",
+                          turbulence_wind_20ft_mps=settings.turbulence_w20_mps,
+                          turbulence_seed=spec.turbulence_seed),
+    )
+
+
+def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
+        observer=None) -> Flight:
+    """Fly one run; see the module docstring.
+
+    Parameters
+    ----------
+    settings : CampaignSettings
+        Mission, controller and its period, turbulence, time cap.
+    spec : RunSpec
+        The run's drawn parameters.
+    fault : str, optional
+        ``"diverge"`` replaces the autopilot by full nose-up elevator, full aileron and idle
+        throttle (tests of failure handling only): the plant departs and raises.
+    observer : callable, optional
+        Called as ``observer(state, reference, output)`` at every log row (telemetry hook).
+
+    Raises
+    ------
+    Exception
+        Whatever the plant, guidance or autopilot raised (e.g. the plant's divergence); the
+        log flown so far is attached as ``exc.partial_log``.
+    """
+    from aircraft.plant import Plant
+    from guidance.heading_loop import HeadingLoop
+    from guidance.waypoints import NavState, WaypointGuidance
+    from smpc_autopilot.autopilot import AttitudeReference
+
+    mission = mission_for(settings.mission_path)
+    gsettings = guidance_settings_for(NOMINAL_AIRSPEED_MPS * spec.speed_scale)
+    plant = Plant(plant_settings_for(settings, spec, mission))
+    guidance = WaypointGuidance(mission, gsettings)
+    heading = HeadingLoop(gsettings)
+    autopilot = (make_autopilot(settings.controller, settings.controller_dt_s)
+                 if fault is None else None)
+
+    cap = time_cap_s(settings, spec, mission)
+    n_ctrl = round(settings.controller_dt_s / PLANT_DT_S)
+    n_guid = round(GUIDANCE_DT_S / PLANT_DT_S)
+    n_log = round(LOG_DT_S / PLANT_DT_S)
+    n_steps = int(round(cap / PLANT_DT_S))
+    data = np.full((n_steps // n_log + 2, len(COLUMNS)), np.nan)
+    rows = 0
+    command = plant.trim_command
+    out = None
+    ref = None
+    phi_ref = 0.0
+    compute, solves, fallbacks = 0.0, 0, 0
+    step = plant.step
+    perf = time.perf_counter
+    wall0 = perf()
+    try:
+        for k in range(n_steps + 1):
+            guide = k % n_guid == 0
+            if guide:
+                s = plant.state
+                ref = guidance.update(NavState(s.north_m, s.east_m, s.h_m, s.v_north_mps,
+                                               s.v_east_mps, s.psi_rad, s.airspeed_mps))
+                phi_ref = heading.update(ref.psi_ref_rad, s.psi_rad, ref.turn_rate_ref_radps,
+                                         s.airspeed_mps)
+            if k % n_ctrl == 0:
+                if not guide:
+                    s = plant.state
+                if autopilot is not None:
+                    t0 = perf()
+                    out = autopilot.step(s.longitudinal, s.lateral, AttitudeReference(
+                        ref.u_ref_mps, ref.h_ref_m, phi_ref))
+                    compute += perf() - t0
+                    solves += 1
+                    fallbacks += int(out.longitudinal.fallback) + int(out.lateral.fallback)
+                    command = out.command
+                else:
+                    command = _Command(0.0, 0.2, 0.2)
+            if k % n_log == 0:  # a guidance tick too (n_log == n_guid): s is current
+                _log_row(data[rows], s, ref, phi_ref, command, out, compute, solves,
+                         fallbacks, len(guidance.reach_events), perf() - wall0)
+                rows += 1
+                compute, solves, fallbacks = 0.0, 0, 0
+                if observer is not None:
+                    observer(s, ref, out)
+                if ref.done:
+                    break
+            step(command)
+    except Exception as exc:
+        exc.partial_log = FlightLog(COLUMNS, data[:rows].copy())
+        raise
+    log = FlightLog(COLUMNS, data[:rows].copy())
+    return Flight(log, {"time_cap_s": cap,
+                        "turn_rate_limit_dps": gsettings.turn_rate_limit_dps,
+                        "trim_alpha_deg": math.degrees(plant.trim_result.alpha_rad),
+                        "trim_throttle": plant.trim_result.throttle})
+
+
+def _log_row(row, s, ref, phi_ref, command, out, compute, solves, fallbacks, reached,
+             wall) -> None:
+    """Fill one log row (order of :data:`COLUMNS`)."""
+    c = _COL
+    row[c["time_s"]] = s.time_s
+    row[c["north_m"]:c["beta_rad"] + 1] = (
+        s.north_m, s.east_m, s.h_m, s.lat_deg, s.lon_deg, s.airspeed_mps, s.v_north_mps,
+        s.v_east_mps, s.v_down_mps, s.u_mps, s.alpha_rad, s.theta_rad, s.q_radps, s.v_mps,
+        s.p_radps, s.r_radps, s.phi_rad, s.psi_rad, s.beta_rad)
+    row[c["u_ref_mps"]:c["phi_ref_rad"] + 1] = (ref.u_ref_mps, ref.h_ref_m, ref.psi_ref_rad,
+                                                phi_ref)
+    if out is not None:
+        row[c["du_mps"]:c["dh_m"] + 1] = out.dx_long
+        row[c["dv_mps"]:c["dphi_rad"] + 1] = out.dx_lat
+    row[c["throttle_cmd"]:c["aileron_cmd"] + 1] = (command.throttle, command.elevator,
+                                                    command.aileron)
+    row[c["throttle"]:c["elevon_right"] + 1] = (s.throttle, s.elevon_left, s.elevon_right)
+    row[c["cte_m"]:c["mission_done"] + 1] = (ref.cross_track_m, ref.target, ref.leg,
+                                             int(ref.phase), reached, ref.done)
+    row[c["battery_soc_pct"]:c["battery_voltage_v"] + 1] = (
+        s.battery_soc_pct, s.battery_current_a, s.battery_voltage_v)
+    if out is not None:
+        lon, lat = out.longitudinal, out.lateral
+        row[c["qp_long_status"]:c["qp_lat_solve_s"] + 1] = (
+            _status_code(lon.status), lon.iterations, lon.solve_time_s,
+            _status_code(lat.status), lat.iterations, lat.solve_time_s)
+    else:
+        row[c["qp_long_status"]:c["qp_lat_solve_s"] + 1] = (-1, 0, 0, -1, 0, 0)
+    row[c["qp_solves"]:c["wall_s"] + 1] = (solves, fallbacks, compute, wall)
+
+
+def _status_code(status) -> int:
+    """0 solved, 1 other (see the record's QP status); integers and enums pass through."""
+    if isinstance(status, (int, np.integer)):
+        return int(status)
+    if hasattr(status, "value"):
+        return int(status.value)
+    return 0 if str(status).lower() in ("solved", "optimal", "ok") else 1
