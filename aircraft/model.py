@@ -82,6 +82,8 @@ def load_fdm(scales: ModelScales = ModelScales(), dt_s: float = PLANT_DT_S) -> j
     fdm = jsbsim.FGFDMExec(str(AIRCRAFT_DIR), None)
     fdm.set_debug_level(0)
     fdm.disable_output()  # no JSBout*.csv in the working directory
+    # before load_model: FCS components take their integration step at load time
+    fdm.set_dt(dt_s)
     fdm.set_engine_path(str(MODEL_DIR / "Engines"))
     fdm.set_systems_path(str(MODEL_DIR / "Systems"))
     if scales.nominal:
@@ -98,5 +100,4 @@ def load_fdm(scales: ModelScales = ModelScales(), dt_s: float = PLANT_DT_S) -> j
             ok = fdm.load_model(MODEL_NAME)
     if not ok:
         raise RuntimeError(f"JSBSim could not load the {MODEL_NAME} model from {MODEL_DIR}")
-    fdm.set_dt(dt_s)
     return fdm

@@ -214,7 +214,10 @@ class Plant:
         wind_ned = (settings.wind.north_mps, settings.wind.east_mps, 0.0)
         x = level_state(trim.airspeed_mps, trim.altitude_m, trim.alpha_rad)
         x[0:3] += _ned_to_body(wind_ned, 0.0, trim.theta_rad, psi)
+        if settings.jsbsim_output_csv:
+            self._add_csv_output(Path(settings.jsbsim_output_csv))
         set_rigid_body_state(fdm, x, psi, settings.latitude_deg, settings.longitude_deg)
+        fdm.disable_output()  # not while the propeller settles
         fdm[P.WIND_NORTH_FPS] = settings.wind.north_mps * P.FT_PER_M
         fdm[P.WIND_EAST_FPS] = settings.wind.east_mps * P.FT_PER_M
         fdm[P.WIND_DOWN_FPS] = 0.0
@@ -233,14 +236,13 @@ class Plant:
         settle_propeller(fdm, trim.throttle, trim.elevator, 0.0)
         fdm.set_sim_time(0.0)
         if settings.jsbsim_output_csv:
-            self._enable_csv(Path(settings.jsbsim_output_csv))
+            fdm.enable_output()
 
-    def _enable_csv(self, path: Path) -> None:
+    def _add_csv_output(self, path: Path) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile("w", suffix=".xml", delete=False) as directive:
             directive.write(_OUTPUT_DIRECTIVE.format(path=path.resolve(), rate_hz=10))
         self.fdm.set_output_directive(directive.name)
-        self.fdm.enable_output()
         Path(directive.name).unlink()
 
     # --- stepping -------------------------------------------------------------------------

@@ -1,0 +1,40 @@
+"""Command-line plumbing shared by the project's scripts: one-line errors, exit code 2."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+__all__ = ["OneLineParser", "positive_float", "scale_factor", "fail"]
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """``argparse`` that reports a bad option as one line on stderr and exits 2."""
+
+    def error(self, message: str) -> None:  # noqa: D102 - argparse's hook
+        fail(f"{self.prog}: {message}")
+
+
+def fail(message: str, code: int = 2) -> None:
+    """Print ``message`` as one line on stderr and exit with ``code``."""
+    print(" ".join(str(message).split()), file=sys.stderr)
+    raise SystemExit(code)
+
+
+def positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (value > 0.0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
+    return value
+
+
+def scale_factor(text: str) -> float:
+    """A parameter scale: a number in (0, 3]."""
+    value = positive_float(text)
+    if value > 3.0:
+        raise argparse.ArgumentTypeError(f"must be in (0, 3], got {text}")
+    return value
