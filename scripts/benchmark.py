@@ -1,0 +1,77 @@
+#!/usr/bin/env python3
+"""Benchmarks of the project, as ratios measured in one run on this machine.
+
+    python scripts/benchmark.py                # every section
+    python scripts/benchmark.py --only plant   # one section: plant, smpc, sil
+    python scripts/benchmark.py --json         # one JSON object
+
+Sections: ``plant`` (JSBSim steps/s bare, through the Plant, with 10 Hz state reads);
+``smpc`` (offline design time, online QP time for piqp against a second solver, LQMPC at
+0.01 s against SMPC at 0.1 s); ``sil`` (the SIL loop against bare JSBSim stepping of the
+same number of steps; real-time factor of the urban mission).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from aircraft.cli import OneLineParser  # noqa: E402
+
+SECTIONS = ("plant", "smpc", "sil")
+
+
+def _section(name: str, args) -> dict:
+    if name == "plant":
+        from aircraft.benchmarks import run_benchmarks
+        return run_benchmarks(steps=args.steps)
+    if name == "smpc":
+        from smpc_autopilot.benchmarks import run_benchmarks
+        return run_benchmarks()
+    from campaigns.benchmarks import run_benchmarks
+    return run_benchmarks(sim_time_s=args.sil_sim_time)
+
+
+def _print(name: str, result: dict, indent: str = "  ") -> None:
+    print(f"{indent}{name}:")
+    for key, value in result.items():
+        if isinstance(value, dict):
+            _print(key, value, indent + "  ")
+        elif isinstance(value, float):
+            print(f"{indent}  {key:42s} {value:,.4g}")
+        else:
+            print(f"{indent}  {key:42s} {value}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = OneLineParser(prog="benchmark.py", description=__doc__)
+    parser.add_argument("--only", choices=SECTIONS, action="append",
+                        help="run only this section (repeatable)")
+    parser.add_argument("--steps", type=int, default=20000, help="plant steps (20000)")
+    parser.add_argument("--sil-sim-time", type=float, default=0.0,
+                        help="simulated seconds of the SIL flight; 0 = the whole urban mission")
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    if args.steps < 100:
+        parser.error("--steps must be at least 100")
+    results = {}
+    for name in args.only or SECTIONS:
+        try:
+            results[name] = _section(name, args)
+        except ImportError as error:
+            results[name] = {"not_available": str(error)}
+    results["machine"] = {"cpu_count": os.cpu_count(), "python": sys.version.split()[0]}
+    if args.json:
+        print(json.dumps(results))
+    else:
+        for name, result in results.items():
+            _print(name, result, "")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
