@@ -126,6 +126,8 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
     """
     out_dir = Path(out_dir)
     (out_dir / "runs").mkdir(parents=True, exist_ok=True)
+    for stale in (out_dir / "runs").glob(".run_*.tmp"):  # left by a killed campaign
+        stale.unlink()
     specs = draw_runs(settings)
     done = completed_indices(out_dir, settings.runs)
     todo = [spec for spec in specs if spec.index not in done]

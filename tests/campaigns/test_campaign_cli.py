@@ -1,0 +1,199 @@
+"""End to end through the CLI on short campaigns: a 3-waypoint mission written to tmp_path.
+
+Checks the output layout, the summary against the run files, bit-for-bit reproducibility
+serial vs parallel and on Dask, a forced failing run, and resume after a kill. Each run
+flies about 45 s of simulated time.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from campaigns.flight_log import COLUMNS, TIMING_COLUMNS, read_log
+from campaigns.metrics import DEVIATION_BOUNDS
+from campaigns.montecarlo import draw_runs
+from campaigns.run import main
+from campaigns.settings import CampaignSettings
+
+pytest.importorskip("smpc_autopilot.autopilot",
+                    reason="the SIL loop needs the SMPC autopilot (issue 4)")
+
+REPO = Path(__file__).resolve().parents[2]
+RUNS = 3
+
+#: summary fields that are wall-clock measurements (differ between two runs of one seed)
+TIMING_KEYS = {"wall_time_s", "real_time_factor", "wall_per_sim", "compute_per_sim_s",
+               "qp_median_ms", "qp_p99_ms", "compute_s"}
+
+
+@pytest.fixture(scope="module")
+def short_mission(tmp_path_factory):
+    """Three waypoints: 250 m north, turn right, 200 m east, at 100 m above home."""
+    from guidance.mission_files import mission_from_local, write_plan
+
+    folder = tmp_path_factory.mktemp("mission")
+    mission = mission_from_local((45.0, 9.0, 0.0),
+                                 [(0.0, 0.0, 100.0), (250.0, 0.0, 100.0), (250.0, 200.0, 100.0)],
+                                 source="short")
+    return write_plan(mission, folder / "short.plan")
+
+
+def _argv(plan, out, *extra):
+    return [str(plan), "--runs", str(RUNS), "--seed", "5", "--out", str(out), *extra]
+
+
+@pytest.fixture(scope="module")
+def pool_campaign(short_mission, tmp_path_factory):
+    out = tmp_path_factory.mktemp("pool") / "campaign"
+    code = main(_argv(short_mission, out, "--workers", "2"))
+    return code, out
+
+
+def _strip_timing(value):
+    if isinstance(value, dict):
+        return {k: _strip_timing(v) for k, v in value.items() if k not in TIMING_KEYS}
+    if isinstance(value, list):
+        return [_strip_timing(v) for v in value]
+    return value
+
+
+def _logs_equal_but_timing(a: Path, b: Path) -> None:
+    la, lb = read_log(a), read_log(b)
+    assert la.columns == lb.columns == COLUMNS
+    keep = [i for i, c in enumerate(COLUMNS) if c not in TIMING_COLUMNS]
+    assert la.data.shape == lb.data.shape
+    same = np.array_equal(la.data[:, keep], lb.data[:, keep], equal_nan=True)
+    if not same:
+        rows, cols = np.nonzero(~np.isclose(la.data[:, keep], lb.data[:, keep], rtol=0,
+                                            atol=0, equal_nan=True))
+        first = [(int(r), COLUMNS[keep[c]]) for r, c in zip(rows[:5], cols[:5])]
+        pytest.fail(f"{a.name} differs from {b.name} at (row, column) {first}")
+
+
+def test_layout_summary_and_metrics(pool_campaign, short_mission):
+    code, out = pool_campaign
+    assert code == 0
+    names = sorted(p.name for p in (out / "runs").iterdir())
+    assert names == [f"run_{i:03d}.{ext}" for i in range(RUNS) for ext in ("csv", "json")]
+    settings = CampaignSettings.from_toml(out / "campaign.toml")
+    assert settings.runs == RUNS and settings.seed == 5
+    assert settings.mission_path == str(Path(short_mission).resolve())
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scenario"] == "short" and summary["controller"] == "smpc"
+    specs = draw_runs(settings)
+    for spec, run in zip(specs, summary["runs"]):
+        assert run["status"] == "completed", run.get("reason")
+        assert run["mission_completed"] and run["waypoints_reached"] == 3
+        for key in ("index", "seed", "mass_scale", "speed_scale", "inertia_scale", "wind_mps"):
+            assert run[key] == getattr(spec, key)
+        assert set(run["violation_fraction"]) == set(DEVIATION_BOUNDS)
+        assert 0.0 <= run["battery_used_pct"] < 5.0
+        assert run["cte_rms_m"] <= run["cte_max_m"] < 50.0
+        assert run["qp_median_ms"] <= run["qp_p99_ms"]
+        log = read_log(out / "runs" / f"run_{spec.index:03d}.csv")
+        # 10 Hz log from t = 0, about 450 m of path at the run's airspeed
+        np.testing.assert_allclose(np.diff(log["time_s"]), 0.1, atol=1e-6)
+        assert log["time_s"][0] == 0.0
+        assert 20.0 < run["sim_time_s"] < 120.0
+        # summary metrics are those of the run file
+        assert run["sim_time_s"] == pytest.approx(log["time_s"][-1], abs=1e-6)
+        assert run["battery_used_pct"] == pytest.approx(
+            log["battery_soc_pct"][0] - log["battery_soc_pct"][-1], abs=1e-6)
+        assert abs(log["h_m"] - 100.0).max() < 10.0
+    agg = summary["aggregate"]
+    assert (agg["runs"], agg["completed"], agg["failed"]) == (RUNS, RUNS, 0)
+    for name in ("tracks.png", "states.png", "battery_compute.png"):
+        assert (out / "figures" / name).stat().st_size > 10_000
+
+
+def test_serial_run_reproduces_parallel_bit_for_bit(pool_campaign, short_mission, tmp_path):
+    _, pool_out = pool_campaign
+    out = tmp_path / "serial"
+    assert main(_argv(short_mission, out, "--workers", "1", "--no-plots")) == 0
+    for i in range(RUNS):
+        _logs_equal_but_timing(pool_out / "runs" / f"run_{i:03d}.csv",
+                               out / "runs" / f"run_{i:03d}.csv")
+    a = json.loads((pool_out / "summary.json").read_text())
+    b = json.loads((out / "summary.json").read_text())
+    assert _strip_timing(a) == _strip_timing(b)
+    assert not (out / "figures").exists()
+
+
+def test_dask_local_cluster_gives_the_pool_summary(pool_campaign, short_mission, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    _, pool_out = pool_campaign
+    out = tmp_path / "dask"
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        code = main(_argv(short_mission, out, "--dask", cluster.scheduler_address,
+                          "--no-plots"))
+    assert code == 0
+    a = json.loads((pool_out / "summary.json").read_text())
+    b = json.loads((out / "summary.json").read_text())
+    assert _strip_timing(a) == _strip_timing(b)
+    for i in range(RUNS):
+        _logs_equal_but_timing(pool_out / "runs" / f"run_{i:03d}.csv",
+                               out / "runs" / f"run_{i:03d}.csv")
+
+
+def test_failing_run_is_recorded_and_others_complete(short_mission, tmp_path):
+    out = tmp_path / "fail"
+    code = main(_argv(short_mission, out, "--workers", "1", "--inject-divergence", "1"))
+    assert code == 1
+    summary = json.loads((out / "summary.json").read_text())
+    status = [r["status"] for r in summary["runs"]]
+    assert status == ["completed", "failed", "completed"]
+    reason = summary["runs"][1]["reason"]
+    assert reason.startswith("PlantDivergence") and "diverged" in reason
+    assert summary["aggregate"]["failed"] == 1 and summary["aggregate"]["completed"] == 2
+    # the failed run's log holds what was flown before the divergence
+    log = read_log(out / "runs" / "run_001.csv")
+    assert 0 < len(log) and log["time_s"][-1] < 60.0
+    assert (out / "figures" / "tracks.png").is_file()
+    # resume reruns only the failed run; without the fault it now completes
+    assert main(_argv(short_mission, out, "--workers", "1", "--no-plots")) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert [r["status"] for r in summary["runs"]] == ["completed"] * 3
+
+
+def test_resume_after_kill(short_mission, tmp_path):
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "campaigns.run", *_argv(short_mission, out, "--workers", "1",
+                                                          "--no-plots")]
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, start_new_session=True)
+    first = out / "runs" / "run_000.json"
+    deadline = time.monotonic() + 240
+    while not first.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert first.exists(), proc.stderr.read().decode()[-2000:]
+    done_before = {p.name for p in (out / "runs").glob("run_*.json")}
+    assert len(done_before) < RUNS, "the campaign finished before it could be killed"
+    stamp = first.stat().st_mtime_ns
+    resumed = subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True,
+                             timeout=600)
+    assert resumed.returncode == 0, resumed.stderr[-2000:]
+    assert f"resume: {len(done_before)} of {RUNS} runs already complete" in resumed.stderr
+    assert first.stat().st_mtime_ns == stamp  # not flown again
+    assert not list((out / "runs").glob(".*.tmp"))  # a half-written file of the kill is gone
+    summary = json.loads((out / "summary.json").read_text())
+    assert [r["status"] for r in summary["runs"]] == ["completed"] * RUNS
+
+
+def test_resume_with_other_settings_is_refused(pool_campaign, short_mission, capsys):
+    _, out = pool_campaign
+    before = (out / "summary.json").read_text()
+    assert main([str(short_mission), "--runs", "3", "--seed", "6", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "seed = 5" in err and err.count("\n") == 1
+    assert (out / "summary.json").read_text() == before
