@@ -33,8 +33,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[0],
-                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p = _Parser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[0])
     p.add_argument("scenario", nargs="?",
                    help=f"{' | '.join(MISSIONS)} | path to a .plan / .waypoints file")
     p.add_argument("--runs", type=int, default=None, help="Monte Carlo runs (default 20)")

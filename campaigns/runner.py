@@ -131,6 +131,10 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
     specs = draw_runs(settings)
     done = completed_indices(out_dir, settings.runs)
     todo = [spec for spec in specs if spec.index not in done]
+    if todo:
+        from campaigns import sil
+
+        sil.prepare(settings)
     progress = Progress(settings.runs, skipped=len(done), stream=progress_stream)
     try:
         if dask_client is not None:

@@ -30,7 +30,7 @@ from campaigns.montecarlo import RunSpec
 from campaigns.settings import LOG_DT_S, PLANT_DT_S, CampaignSettings
 
 __all__ = ["Flight", "fly", "NOMINAL_AIRSPEED_MPS", "time_cap_s", "plant_settings_for",
-           "guidance_settings_for", "make_autopilot"]
+           "guidance_settings_for", "make_autopilot", "prepare"]
 
 #: Trim airspeed of the paper, m/s (scaled per run by the speed factor).
 NOMINAL_AIRSPEED_MPS = 13.5
@@ -103,7 +103,7 @@ def make_autopilot(controller: str, dt_s: float):
         return SMPCAutopilot(_DESIGNS[key])
     from smpc_autopilot.lqmpc import LQMPCAutopilot
 
-    return LQMPCAutopilot(dt_s=dt_s)
+    return LQMPCAutopilot(dt_s=dt_s)  # linearizes the nominal model: about 1 s per run
 
 
 def guidance_settings_for(airspeed_mps: float):
@@ -138,6 +138,14 @@ def plant_settings_for(settings: CampaignSettings, spec: RunSpec, mission):
                           turbulence_wind_20ft_mps=settings.turbulence_w20_mps,
                           turbulence_seed=spec.turbulence_seed),
     )
+
+
+def prepare(settings: CampaignSettings) -> None:
+    """Load the mission and the offline design into this process's caches (the campaign's
+    main process does this once before its workers start: forked workers inherit them,
+    and no two workers race to compute a missing design)."""
+    mission_for(settings.mission_path)
+    make_autopilot(settings.controller, settings.controller_dt_s)
 
 
 def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
@@ -244,8 +252,8 @@ def _log_row(row, s, ref, phi_ref, command, out, compute, solves, fallbacks, rea
     row[c["u_ref_mps"]:c["phi_ref_rad"] + 1] = (ref.u_ref_mps, ref.h_ref_m, ref.psi_ref_rad,
                                                 phi_ref)
     if out is not None:
-        row[c["du_mps"]:c["dh_m"] + 1] = out.dx_long
-        row[c["dv_mps"]:c["dphi_rad"] + 1] = out.dx_lat
+        row[c["du_mps"]:c["dh_m"] + 1] = out.longitudinal.dx
+        row[c["dv_mps"]:c["dphi_rad"] + 1] = out.lateral.dx
     row[c["throttle_cmd"]:c["aileron_cmd"] + 1] = (command.throttle, command.elevator,
                                                     command.aileron)
     row[c["throttle"]:c["elevon_right"] + 1] = (s.throttle, s.elevon_left, s.elevon_right)
@@ -263,10 +271,14 @@ def _log_row(row, s, ref, phi_ref, command, out, compute, solves, fallbacks, rea
     row[c["qp_solves"]:c["wall_s"] + 1] = (solves, fallbacks, compute, wall)
 
 
-def _status_code(status) -> int:
-    """0 solved, 1 other (see the record's QP status); integers and enums pass through."""
-    if isinstance(status, (int, np.integer)):
-        return int(status)
-    if hasattr(status, "value"):
-        return int(status.value)
-    return 0 if str(status).lower() in ("solved", "optimal", "ok") else 1
+#: Codes of the log's ``qp_*_status`` columns.
+QP_STATUS_CODES = {"solved": 0, "failed": 1, "outside_domain": 2}
+
+
+def _status_code(status: str) -> int:
+    """0: the QP solved; 2: dx outside the design's domain (no QP, fallback); 1: any other
+    solver status (fallback). -1 is written when no autopilot ran."""
+    text = str(status).upper()
+    if text == "OUTSIDE_DOMAIN":
+        return 2
+    return 0 if text.endswith("SOLVED") else 1
