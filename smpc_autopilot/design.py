@@ -226,6 +226,34 @@ def _qp_feasible(G_v, G_t, rhs, v_lo, v_hi) -> bool:
     return bool(res.status == 0)
 
 
+def _box_corners(half: np.ndarray):
+    n = len(half)
+    for k in range(2 ** n):
+        signs = np.array([1.0 if (k >> i) & 1 else -1.0 for i in range(n)])
+        yield signs * half
+
+
+def certify_first_step_set(all_feasible, c_min: float, c_max: float, iters: int = 8
+                           ) -> tuple[float, bool]:
+    """Largest scale c in (c_min, c_max] (bisection) with the QP, including D_R into
+    C = {|dx| <= c box}, feasible at every corner of C. The QP's feasible set of dx is convex,
+    so then C lies inside it: every feasible step lands in C (D_R) where the QP is feasible
+    again, which certifies recursive feasibility. Returns (c, certified)."""
+    if all_feasible(c_max):
+        return c_max, True
+    lo, hi = c_min, c_max
+    best = None
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        if mid > c_min and all_feasible(mid):
+            best, lo = mid, mid
+        else:
+            hi = mid
+    if best is None:
+        return c_max, False
+    return best, True
+
+
 def design_loop(model: UncertainModel, settings: SMPCSettings, rng: np.random.Generator
                 ) -> LoopDesign:
     """Offline design of one loop; see the module docstring."""
@@ -298,8 +326,28 @@ def design_loop(model: UncertainModel, settings: SMPCSettings, rng: np.random.Ge
     counts["first_step_input"] = {"before": len(b0), "after": len(b0)}
     for a, bval in zip(A0, b0):
         add("first_step_input", a, float(bval))
-    # first-step robust set D_R, exact LP reduction in (dx, v_0)
-    AR, bR = first_step_robust_rows(model, K, spec, T)
+    # first-step robust set D_R into a box C on which the whole QP is feasible
+    G_v0, G_t0 = np.array(rows_v), np.array(rows_t)
+    G_x0, G_ax0, h0 = np.array(rows_x), np.array(rows_ax), np.array(rhs)
+    c_min = float(np.max(noise / box)) if np.any(noise > 0) else 0.0
+
+    def dr_rows(scale):
+        AR, bR = first_step_robust_rows(model, K, spec, T, scale=scale)
+        return AR, bR
+
+    def all_feasible(scale):
+        AR, bR = dr_rows(scale)
+        Gv = np.vstack([G_v0, AR[:, n:]])
+        Gt = np.vstack([G_t0, np.zeros((len(bR), T * m))])
+        for corner in _box_corners(scale * box):
+            r = np.concatenate([h0 - G_x0 @ corner - G_ax0 @ np.abs(corner),
+                                bR - AR[:, :n] @ corner])
+            if not _qp_feasible(Gv, Gt, r, -v_box, v_box):
+                return False
+        return True
+
+    scale, certified = certify_first_step_set(all_feasible, c_min, settings.first_step_set_max)
+    AR, bR = dr_rows(scale)
     d_eff = n + m
     try:
         keepR = remove_redundant(AR[:, :d_eff], bR, zlo[:d_eff], zhi[:d_eff])
@@ -331,6 +379,8 @@ def design_loop(model: UncertainModel, settings: SMPCSettings, rng: np.random.Ge
         "lmi_gamma": gain.gamma,
         "lmi_status": gain.solver_status,
         "noise_halfwidth_used": noise.tolist(),
+        "first_step_set_scale": float(scale),
+        "recursive_feasibility_certified": bool(certified),
         "P_minus_P_expected_min_eig": float(np.min(np.linalg.eigvalsh(P - P_exp))),
         "row_kinds": kinds,
     }

@@ -78,6 +78,10 @@ class SMPCSettings:
     noise_scale : float
         Multiplies the Table II half-widths (1.0: the paper's numbers taken as the per-step
         additive noise of the 0.1 s model).
+    first_step_set_max : float
+        Largest scale c of the first-step target box C = {|dx| <= c * state box} (the
+        design bisects below it until the QP is feasible on C, certifying recursive
+        feasibility).
     gain_input_bound_fraction : float
         > 0: the LMI also asks |K_j x| <= fraction * (smallest input deviation range) on an
         ellipsoid containing the scaled state box's ball; 0: no input condition on K.
@@ -108,8 +112,9 @@ class SMPCSettings:
     reduction_method: str = "compress"
     v_box_fraction: float = 1.0
     domain_box_factor: float = 3.0
-    noise_scale: float = 1.0
+    noise_scale: float = 0.05
     gain_input_bound_fraction: float = 1.0
+    first_step_set_max: float = 1.0
     seed: int = 20190611
 
     def __post_init__(self) -> None:
@@ -169,6 +174,8 @@ class SMPCSettings:
             raise SettingsError("domain_box_factor: expected 1 <= factor <= 100")
         if not (0.0 <= self.noise_scale <= 10.0):
             raise SettingsError("noise_scale: expected 0 <= scale <= 10")
+        if not (0.0 < self.first_step_set_max <= self.domain_box_factor):
+            raise SettingsError("first_step_set_max: expected 0 < c <= domain_box_factor")
         if not (0.0 <= self.gain_input_bound_fraction <= 10.0):
             raise SettingsError("gain_input_bound_fraction: expected 0 <= fraction <= 10")
         if not isinstance(self.seed, int) or self.seed < 0:

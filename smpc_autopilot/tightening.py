@@ -15,7 +15,7 @@ the two half-spaces
 A :class:`SampleGroup` holds the N samples of one (step, row). State rows are imposed at
 l = 1 .. T-1, input rows at l = 1 .. T-1 (l = 0 is exact: u_0 = K dx + v_0), the terminal
 set X_T = {|dx_k| <= box_k, u_lo <= K dx <= u_hi} at l = T. The first-step robust set D_R
-asks dx_1 in X_T for every grid model and every vertex of W (:func:`first_step_robust_rows`).
+asks dx_1 in a box C for every grid model and every vertex of W (:func:`first_step_robust_rows`).
 """
 
 from __future__ import annotations
@@ -124,17 +124,20 @@ def first_step_input_rows(K: np.ndarray, spec: ConstraintSpec, T: int
     return np.vstack([a, -a]), np.concatenate([spec.u_hi, -spec.u_lo])
 
 
-def first_step_robust_rows(model: UncertainModel, K: np.ndarray, spec: ConstraintSpec, T: int
-                           ) -> tuple[np.ndarray, np.ndarray]:
-    """D_R: H_T (A_cl,g dx + B_g v_0) <= h_T - max_{w in W} H_T w for every grid model g.
+def first_step_robust_rows(model: UncertainModel, K: np.ndarray, spec: ConstraintSpec, T: int,
+                           scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """D_R: |A_cl,g dx + B_g v_0 + w| <= scale * box for every grid model g and every w in W,
 
-    H_T = [I; -I; K; -K], h_T = [box; box; u_hi; -u_lo]. Because A(q), B(q) lie in the convex
-    hull of the grid models and the constraint is affine in (A, B), these rows give D_R for
-    every q in the box. Returns (A, b) with A z <= b.
+    i.e. H (A_cl,g dx + B_g v_0) <= scale * box - d with H = [I; -I]. The target set
+    C = {|dx| <= scale * box} is chosen by the design so that the whole QP is feasible on
+    C (:func:`smpc_autopilot.design.certify_first_step_set`): then every feasible step lands
+    in C and the next QP is feasible again (recursive feasibility). Because A(q), B(q) lie in
+    the convex hull of the grid models and the rows are affine in (A, B), they hold for every
+    q in the box. Returns (A, b) with A z <= b.
     """
     n, m = model.n, model.m
-    H = np.vstack([np.eye(n), -np.eye(n), K, -K])
-    h = np.concatenate([spec.state_box, spec.state_box, spec.u_hi, -spec.u_lo])
+    H = np.vstack([np.eye(n), -np.eye(n)])
+    h = np.concatenate([scale * spec.state_box, scale * spec.state_box])
     h = h - np.abs(H) @ spec.noise
     rows, rhs = [], []
     G0 = prediction_matrices(n, m, T, 0)

@@ -1,0 +1,90 @@
+#!/usr/bin/env python
+"""Offline SMPC design for both loops (cached): counts, times, K, spectral radius.
+
+    python scripts/design_smpc.py [--epsilon 0.05 --delta 1e-3 --horizon 15] [--settings f.toml]
+                                  [--samples N] [--reduction compress|exact] [--noise-scale S]
+                                  [--cache-dir .cache/smpc] [--no-cache] --json
+
+Bad settings exit 2 with one line on stderr, nothing written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2
+        sys.stderr.write(f"design_smpc: {message}\n")
+        sys.exit(2)
+
+
+def main(argv=None) -> int:
+    p = _Parser(description=__doc__.splitlines()[0])
+    p.add_argument("--settings", type=Path, help="TOML file with SMPCSettings fields")
+    p.add_argument("--epsilon", type=float)
+    p.add_argument("--delta", type=float)
+    p.add_argument("--horizon", type=int)
+    p.add_argument("--samples", type=int, help="samples per constraint (default: the bound)")
+    p.add_argument("--reduction", choices=("compress", "exact"))
+    p.add_argument("--noise-scale", type=float)
+    p.add_argument("--seed", type=int)
+    p.add_argument("--cache-dir", type=Path, default=Path(".cache/smpc"))
+    p.add_argument("--no-cache", action="store_true", help="recompute even if cached")
+    p.add_argument("--json", action="store_true", help="print the JSON record")
+    args = p.parse_args(argv)
+
+    from smpc_autopilot.settings import SettingsError, SMPCSettings
+
+    try:
+        settings = SMPCSettings.from_toml(args.settings) if args.settings else SMPCSettings()
+        changes = {}
+        for arg, field in (("epsilon", "epsilon"), ("delta", "delta"), ("horizon", "horizon_steps"),
+                           ("samples", "sample_count_override"), ("reduction", "reduction_method"),
+                           ("noise_scale", "noise_scale"), ("seed", "seed")):
+            val = getattr(args, arg)
+            if val is not None:
+                changes[field] = val
+        if changes:
+            settings = settings.replace(**changes)
+    except SettingsError as exc:
+        sys.stderr.write(f"design_smpc: {exc}\n")
+        return 2
+
+    from smpc_autopilot.design import design_smpc
+    from smpc_autopilot.gain import GainDesignError
+
+    t0 = time.perf_counter()
+    try:
+        design = design_smpc(settings, cache_dir=args.cache_dir, use_cache=not args.no_cache)
+    except (GainDesignError, ValueError) as exc:
+        sys.stderr.write(f"design_smpc: {exc}\n")
+        return 2
+    wall = time.perf_counter() - t0
+    record = {
+        "longitudinal": design.longitudinal.summary(),
+        "lateral": design.lateral.summary(),
+        "cache": str(design.cache_path),
+        "cache_hit": design.cache_hit,
+        "wall_time_s": wall,
+        "interpolation_error": design.info.get("interpolation_error"),
+        "linearization_time_s": design.info.get("linearization_time_s"),
+    }
+    if args.json:
+        print(json.dumps(record, indent=2))
+    else:
+        for name in ("longitudinal", "lateral"):
+            s = record[name]
+            print(f"{name}: N={s['samples_per_constraint']} sampled={s['constraints_sampled']} "
+                  f"after={s['constraints_after_reduction']} time={s['design_time_s']:.1f}s "
+                  f"rho_max={s['spectral_radius_max']:.4f} feasible_at_trim={s['feasible_at_trim']}")
+        print(f"cache: {record['cache']} ({'hit' if design.cache_hit else 'computed'}, {wall:.2f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,181 @@
+"""The SMPC autopilot plug-in: measured state + references -> throttle, elevator, aileron.
+
+Per loop, every ``period_s``: the reference state r is the nominal trim with u_ref, h_ref
+(longitudinal) or phi_ref (lateral) in place of u, h or phi; dx = x - r; the QP of
+:mod:`smpc_autopilot.qp` gives v*; the command is
+
+    u = sat(u_trim + K dx + v*_0),
+
+saturated to the absolute limits (throttle 0..1, elevator and aileron +-0.2). Fallback when
+the QP is infeasible, fails, or dx is outside the design domain: a soft-constrained QP (the
+same rows, each relaxed by one common slack s >= 0 with a heavy penalty), and if that fails
+too, ``u = sat(u_trim + K dx)``. Fallbacks are counted and reported per step. The autopilot
+knows nothing of JSBSim.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .qp import LoopQP, QPSolution
+
+__all__ = ["AttitudeReference", "ActuatorCommand", "LoopStepRecord", "AutopilotOutput",
+           "SMPCAutopilot", "LoopController", "reference_state"]
+
+
+@dataclass(frozen=True)
+class AttitudeReference:
+    """References from guidance and the heading loop (SI)."""
+
+    u_ref_mps: float
+    h_ref_m: float
+    phi_ref_rad: float
+
+
+@dataclass(frozen=True)
+class ActuatorCommand:
+    """Absolute, saturated commands: throttle 0..1, elevator and aileron normalized."""
+
+    throttle: float
+    elevator: float
+    aileron: float
+
+
+@dataclass(frozen=True)
+class LoopStepRecord:
+    """One loop's step: QP status, iterations, solve time (build + solve, s), whether a
+    fallback was applied (and which), the applied deviation input and dx."""
+
+    status: str
+    iterations: int
+    solve_time_s: float
+    fallback: bool
+    fallback_kind: str
+    du: tuple
+    dx: tuple
+
+
+@dataclass(frozen=True)
+class AutopilotOutput:
+    command: ActuatorCommand
+    longitudinal: LoopStepRecord
+    lateral: LoopStepRecord
+
+
+def reference_state(x_trim: np.ndarray, states: tuple, reference: AttitudeReference
+                    ) -> np.ndarray:
+    """Trim state with u_ref, h_ref, phi_ref in place of the states of those names."""
+    r = np.array(x_trim, dtype=float)
+    for name, val in (("u", reference.u_ref_mps), ("h", reference.h_ref_m),
+                      ("phi", reference.phi_ref_rad)):
+        if name in states:
+            r[states.index(name)] = val
+    return r
+
+
+class _SoftQP:
+    """The design's rows relaxed by one slack: G y - s 1 <= rhs (state/terminal rows),
+    first-step input rows kept hard, min cost + w s^2 + w s (w large)."""
+
+    def __init__(self, loop, backend: str):
+        import types
+
+        kinds = np.array(loop.info.get("row_kinds", ["state"] * loop.G_v.shape[0]))
+        soft = (kinds != "first_step_input").astype(float)
+        nv = loop.G_v.shape[1]
+        # augmented design: one more decision (the slack) appended to v
+        G_v = np.hstack([loop.G_v, -soft[:, None]])
+        G_t = np.hstack([loop.G_t, np.zeros((len(soft), 1))])
+        S = np.zeros((loop.S.shape[0] + 1,) * 2)
+        S[:-1, :-1] = loop.S
+        S[-1, -1] = 1e4 * np.max(np.abs(loop.S[loop.n:, loop.n:]))
+        self.nv = nv
+        d = types.SimpleNamespace(
+            S=S, G_v=G_v, G_t=G_t, G_x=loop.G_x, G_ax=loop.G_ax, h=loop.h,
+            v_lo=np.concatenate([loop.v_lo, [0.0]]), v_hi=np.concatenate([loop.v_hi, [1e3]]))
+        self.qp = LoopQP(d, backend)
+
+    def solve(self, dx):
+        sol = self.qp.solve(dx)
+        return QPSolution(v=sol.v[:self.nv], status=sol.status, ok=sol.ok,
+                          iterations=sol.iterations, solve_time_s=sol.solve_time_s)
+
+
+class LoopController:
+    """One loop's online step (QP + policy + fallback) from a loop design."""
+
+    def __init__(self, loop, backend: str = "piqp", soft_fallback: bool = True):
+        self.loop = loop
+        self.qp = LoopQP(loop, backend)
+        self.soft = _SoftQP(loop, backend) if soft_fallback else None
+        self.m = loop.m
+        self.fallback_count = 0
+        self.steps = 0
+
+    def step(self, x: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, LoopStepRecord]:
+        loop = self.loop
+        dx = np.asarray(x, float) - r
+        self.steps += 1
+        inside = bool(np.all(np.abs(dx) <= loop.dx_domain))
+        sol = self.qp.solve(dx) if inside else None
+        kind = ""
+        t_total = 0.0 if sol is None else sol.solve_time_s
+        if sol is not None and sol.ok:
+            v0 = sol.v[:self.m]
+            status, iters = sol.status, sol.iterations
+        else:
+            status = "OUTSIDE_DOMAIN" if sol is None else sol.status
+            iters = 0 if sol is None else sol.iterations
+            soft = self.soft.solve(dx) if self.soft is not None else None
+            if soft is not None:
+                t_total += soft.solve_time_s
+                iters += soft.iterations
+            if soft is not None and soft.ok:
+                v0 = soft.v[:self.m]
+                kind = "soft_qp"
+            else:
+                v0 = np.zeros(self.m)
+                kind = "linear_feedback"
+            self.fallback_count += 1
+        du = loop.K @ dx + v0
+        u = np.clip(loop.u_trim + du, loop.u_min, loop.u_max)
+        rec = LoopStepRecord(status=status, iterations=int(iters), solve_time_s=float(t_total),
+                             fallback=bool(kind), fallback_kind=kind,
+                             du=tuple(float(x) for x in du), dx=tuple(float(x) for x in dx))
+        return u, rec
+
+
+class SMPCAutopilot:
+    """Sample-based SMPC autopilot for both loops.
+
+    Parameters
+    ----------
+    design : SMPCDesign
+        From :func:`smpc_autopilot.design.design_smpc`.
+    backend : str
+        ``"piqp"`` (default) or ``"daqp"``.
+    soft_fallback : bool
+        Use the soft-constrained QP before the linear-feedback fallback.
+    """
+
+    def __init__(self, design, backend: str = "piqp", soft_fallback: bool = True):
+        self.design = design
+        self.period_s = float(design.longitudinal.dt_s)
+        self.long = LoopController(design.longitudinal, backend, soft_fallback)
+        self.lat = LoopController(design.lateral, backend, soft_fallback)
+
+    @property
+    def fallback_counts(self) -> dict:
+        return {"longitudinal": self.long.fallback_count, "lateral": self.lat.fallback_count,
+                "steps": self.long.steps}
+
+    def step(self, x_long, x_lat, reference: AttitudeReference) -> AutopilotOutput:
+        """One 0.1 s step; x_long = [u, alpha, theta, q, h], x_lat = [v, p, r, phi] (SI)."""
+        L, T = self.design.longitudinal, self.design.lateral
+        u_long, rec_long = self.long.step(x_long, reference_state(L.x_trim, L.states, reference))
+        u_lat, rec_lat = self.lat.step(x_lat, reference_state(T.x_trim, T.states, reference))
+        cmd = ActuatorCommand(throttle=float(u_long[0]), elevator=float(u_long[1]),
+                              aileron=float(u_lat[0]))
+        return AutopilotOutput(command=cmd, longitudinal=rec_long, lateral=rec_lat)

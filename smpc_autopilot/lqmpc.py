@@ -1,0 +1,127 @@
+"""LQMPC baseline: nominal model, untightened constraints, same Q, R and horizon.
+
+Classical linear-quadratic MPC on the nominal linear models at a selectable sample time
+(0.1 s or 0.01 s; the paper needed 0.01 s). With K the LQR gain of the nominal model and P
+the DARE solution,
+
+    min_v  sum_{l<T} dx_l' Q dx_l + u_l' R u_l + dx_T' P dx_T,   u_l = K dx_l + v_l,
+    s.t.   |dx_l| <= box (l = 1..T),  u_lo <= u_l <= u_hi (l = 0..T-1),
+
+predicted with the nominal (A, B) and no noise. It runs through the same QP backends and the
+same loop controller (policy, saturation, fallback) as the SMPC, behind the same interface.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from scipy.linalg import solve_discrete_are
+
+from .autopilot import AttitudeReference, AutopilotOutput, ActuatorCommand, LoopController
+from .autopilot import reference_state
+from .cost import expected_cost_matrix
+from .design import LoopDesign, default_models_provider, loop_limits
+from .sampling import UncertaintySamples
+from .settings import SMPCSettings
+from .tightening import ConstraintSpec, first_step_input_rows, sampled_groups
+
+__all__ = ["LQMPCAutopilot", "lqmpc_loop_design", "LQMPC_SAMPLE_TIMES_S"]
+
+LQMPC_SAMPLE_TIMES_S = (0.1, 0.01)
+
+
+class _NominalModel:
+    def __init__(self, A, B):
+        self.A, self.B = A, B
+        self.n, self.m = B.shape
+
+    def matrices(self, s):
+        k = len(s)
+        return np.repeat(self.A[None], k, 0), np.repeat(self.B[None], k, 0)
+
+
+def lqmpc_loop_design(name: str, model, settings: SMPCSettings) -> LoopDesign:
+    """A :class:`LoopDesign` of the LQMPC for one loop from a nominal discrete model."""
+    t0 = time.perf_counter()
+    A, B = np.asarray(model.A, float), np.asarray(model.B, float)
+    n, m = B.shape
+    T = settings.horizon_steps
+    Q, R, box, _noise, u_min, u_max = loop_limits(settings, name)
+    u_trim = np.asarray(model.u_trim, float)
+    P = solve_discrete_are(A, B, Q, R)
+    K = -np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+    S = expected_cost_matrix(A[None], B[None], np.ones((1, 1)), K, Q, R, P, T)
+    spec = ConstraintSpec(state_box=box, u_lo=u_min - u_trim, u_hi=u_max - u_trim,
+                          noise=np.zeros(n))
+    samples = UncertaintySamples(s=np.zeros((1, T, 3)), w=np.zeros((1, T, n)))
+    rows, rhs, kinds = [], [], []
+    for grp in sampled_groups(_NominalModel(A, B), K, samples, spec, T):
+        if grp.kind == "terminal_input":
+            continue           # classical MPC: no terminal set beyond the state box
+        for a, b in grp.one_sided():
+            rows.append(a[0])
+            rhs.append(float(b[0]))
+            kinds.append(grp.kind)
+    A0, b0 = first_step_input_rows(K, spec, T)
+    rows += list(A0)
+    rhs += list(b0)
+    kinds += ["first_step_input"] * len(b0)
+    Z = np.array(rows)
+    v_box = np.tile(settings.v_box_fraction * (spec.u_hi - spec.u_lo), T)
+    rho = np.array([np.max(np.abs(np.linalg.eigvals(A + B @ K)))])
+    info = {"samples_per_constraint": 1, "constraints_sampled": len(rhs),
+            "constraints_after_reduction": len(rhs), "design_time_s": time.perf_counter() - t0,
+            "feasible_at_trim": True, "reduction_method": "none", "counts_by_kind": {},
+            "row_kinds": kinds}
+    return LoopDesign(
+        name=name, states=tuple(model.states), inputs=tuple(model.inputs), dt_s=float(model.dt_s),
+        horizon_steps=T, x_trim=np.asarray(model.x_trim, float), u_trim=u_trim, u_min=u_min,
+        u_max=u_max, state_box=box, K=K, P=P, P_expected=P, S=S, G_v=Z[:, n:],
+        G_t=np.zeros((len(rhs), T * m)), G_x=Z[:, :n], G_ax=np.zeros((len(rhs), n)),
+        h=np.array(rhs), v_lo=-v_box, v_hi=v_box,
+        dx_domain=np.full(n, np.inf), spectral_radii=rho, A_grid=A[None], B_grid=B[None],
+        lyap_vertex_max=np.zeros(1), info=info)
+
+
+class LQMPCAutopilot:
+    """LQMPC for both loops with the SMPC's interface (``period_s``, ``step``).
+
+    Parameters
+    ----------
+    settings : SMPCSettings
+        Q, R, horizon, boxes and limits (sampling fields unused).
+    models_provider : callable, optional
+        As for :func:`~smpc_autopilot.design.design_smpc`; default the JSBSim linearization.
+    dt_s : float
+        0.1 or 0.01 s.
+    backend : str
+        ``"piqp"`` or ``"daqp"``.
+    """
+
+    def __init__(self, settings: SMPCSettings | None = None, models_provider=None,
+                 dt_s: float = 0.01, backend: str = "piqp", soft_fallback: bool = True):
+        if not any(abs(dt_s - t) < 1e-12 for t in LQMPC_SAMPLE_TIMES_S):
+            raise ValueError(f"dt_s: expected one of {LQMPC_SAMPLE_TIMES_S}, got {dt_s!r}")
+        settings = settings or SMPCSettings()
+        provider = models_provider or default_models_provider()
+        lm = provider(mass_scale=1.0, speed_scale=1.0, inertia_scale=1.0, dt_s=dt_s)
+        self.settings = settings
+        self.period_s = float(dt_s)
+        self.longitudinal = lqmpc_loop_design("longitudinal", lm.longitudinal, settings)
+        self.lateral = lqmpc_loop_design("lateral", lm.lateral, settings)
+        self.long = LoopController(self.longitudinal, backend, soft_fallback)
+        self.lat = LoopController(self.lateral, backend, soft_fallback)
+
+    @property
+    def fallback_counts(self) -> dict:
+        return {"longitudinal": self.long.fallback_count, "lateral": self.lat.fallback_count,
+                "steps": self.long.steps}
+
+    def step(self, x_long, x_lat, reference: AttitudeReference) -> AutopilotOutput:
+        L, T = self.longitudinal, self.lateral
+        u_long, rec_long = self.long.step(x_long, reference_state(L.x_trim, L.states, reference))
+        u_lat, rec_lat = self.lat.step(x_lat, reference_state(T.x_trim, T.states, reference))
+        cmd = ActuatorCommand(throttle=float(u_long[0]), elevator=float(u_long[1]),
+                              aileron=float(u_lat[0]))
+        return AutopilotOutput(command=cmd, longitudinal=rec_long, lateral=rec_lat)

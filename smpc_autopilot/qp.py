@@ -1,0 +1,173 @@
+"""The online QP of one loop, behind one small interface with two backends (piqp, DAQP).
+
+For the measured deviation dx, in y = [v; t] (t only when the design has |v| terms):
+
+    min_y  0.5 y' H y + c(dx)' y,       H = 2 blkdiag(S_vv, rho I) / s,  c = 2 [S_vx dx; 0] / s
+    s.t.   [G_v  G_t] y <= h - G_x dx - G_ax |dx|,    v - t <= 0,  -v - t <= 0,
+           v_lo <= v <= v_hi,  0 <= t <= v_hi - v_lo,
+
+which is  min_v z' S z  up to the constant dx' S_xx dx (s scales the cost to order one;
+rho = 1e-9 keeps H positive definite for DAQP and is used by both backends so that they
+solve the same problem). Only c and the right-hand side change from step to step: each
+backend is set up once and then updated. DAQP (active set) is warm-started from its previous
+working set; piqp (interior point) has no primal warm start and reuses its setup.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["QPSolution", "LoopQP", "make_backend", "BACKENDS"]
+
+BACKENDS = ("piqp", "daqp")
+
+
+@dataclass(frozen=True)
+class QPSolution:
+    """One solve: ``v`` (the decision sequence), status text, success flag, iterations and
+    the wall time of update + solve in s."""
+
+    v: np.ndarray
+    status: str
+    ok: bool
+    iterations: int
+    solve_time_s: float
+
+
+class LoopQP:
+    """QP data of one loop (from a :class:`~smpc_autopilot.design.LoopDesign`-like object with
+    ``S, G_v, G_t, G_x, G_ax, h, v_lo, v_hi``) plus a backend."""
+
+    def __init__(self, design, backend: str = "piqp"):
+        n = design.G_x.shape[1]
+        S = np.asarray(design.S, float)
+        self.n = n
+        self.nv = S.shape[0] - n
+        self.with_t = bool(np.any(design.G_t != 0.0))
+        self.nt = self.nv if self.with_t else 0
+        Svv = S[n:, n:]
+        self.scale = float(np.max(np.abs(Svv))) or 1.0
+        self._Sxv2 = 2.0 * S[n:, :n] / self.scale          # c_v = Sxv2 @ dx
+        ny = self.nv + self.nt
+        H = np.zeros((ny, ny))
+        H[:self.nv, :self.nv] = 2.0 * Svv / self.scale
+        rho = 1e-9
+        if self.with_t:
+            H[self.nv:, self.nv:] = rho * np.eye(self.nt)
+        H[:self.nv, :self.nv] += rho * np.eye(self.nv)
+        self.H = 0.5 * (H + H.T)
+        rows = [np.hstack([design.G_v, design.G_t]) if self.with_t else np.asarray(design.G_v)]
+        if self.with_t:
+            I = np.eye(self.nv)
+            rows += [np.hstack([I, -I]), np.hstack([-I, -I])]
+        self.G = np.ascontiguousarray(np.vstack(rows))
+        self.m_design = design.G_v.shape[0]
+        self._h = np.asarray(design.h, float)
+        self._Gx = np.asarray(design.G_x, float)
+        self._Gax = np.asarray(design.G_ax, float)
+        self._has_abs = bool(np.any(self._Gax != 0.0))
+        self._extra = np.zeros(self.G.shape[0] - self.m_design)
+        lo = np.asarray(design.v_lo, float)
+        hi = np.asarray(design.v_hi, float)
+        if self.with_t:
+            self.y_lo = np.concatenate([lo, np.zeros(self.nt)])
+            self.y_hi = np.concatenate([hi, hi - lo])
+        else:
+            self.y_lo, self.y_hi = lo, hi
+        self.backend_name = backend
+        self.backend = make_backend(backend, self)
+        self._c = np.zeros(ny)
+
+    def linear_term(self, dx: np.ndarray) -> np.ndarray:
+        c = self._c
+        c[:self.nv] = self._Sxv2 @ dx
+        return c
+
+    def rhs(self, dx: np.ndarray) -> np.ndarray:
+        r = self._h - self._Gx @ dx
+        if self._has_abs:
+            r = r - self._Gax @ np.abs(dx)
+        return np.concatenate([r, self._extra]) if self._extra.size else r
+
+    def solve(self, dx: np.ndarray) -> QPSolution:
+        """Build c(dx), h(dx) and solve; the time covers build + update + solve."""
+        t0 = time.perf_counter()
+        c = self.linear_term(dx)
+        h = self.rhs(dx)
+        x, status, ok, it = self.backend.solve(c, h)
+        dt = time.perf_counter() - t0
+        v = x[:self.nv].copy() if x is not None else np.zeros(self.nv)
+        return QPSolution(v=v, status=status, ok=ok, iterations=it, solve_time_s=dt)
+
+
+class _PiqpBackend:
+    def __init__(self, qp: LoopQP):
+        import piqp
+
+        self._piqp = piqp
+        self.solver = piqp.DenseSolver()
+        s = self.solver.settings
+        s.verbose = False
+        s.compute_timings = False
+        s.eps_abs = 1e-9
+        s.eps_rel = 1e-10
+        s.max_iter = 100
+        self.qp = qp
+        self._first = True
+
+    def solve(self, c, h):
+        qp = self.qp
+        if self._first:
+            # one-sided G y <= h goes in as h_u (h_l left unset)
+            self.solver.setup(np.asfortranarray(qp.H), c.copy(), None, None,
+                              np.asfortranarray(qp.G), None, h.copy(), qp.y_lo.copy(),
+                              qp.y_hi.copy())
+            self._first = False
+        else:
+            self.solver.update(c=c, h_u=h)
+        status = self.solver.solve()
+        ok = status == self._piqp.PIQP_SOLVED
+        res = self.solver.result
+        return (np.array(res.x) if ok else None), str(status).split(".")[-1], ok, int(res.info.iter)
+
+
+class _DaqpBackend:
+    def __init__(self, qp: LoopQP):
+        import daqp
+
+        self.model = daqp.Model()
+        self.qp = qp
+        self._first = True
+        ny = qp.H.shape[0]
+        self._ny = ny
+        self._blower_rows = np.full(qp.G.shape[0], -1e30)
+        self.blower = np.concatenate([qp.y_lo, self._blower_rows])
+        self.sense = np.zeros(ny + qp.G.shape[0], dtype=np.int32)
+
+    def solve(self, c, h):
+        qp = self.qp
+        bupper = np.concatenate([qp.y_hi, h])
+        if self._first:
+            self.model.setup(qp.H, c.copy(), qp.G, bupper, self.blower, self.sense)
+            self.model.settings = {"primal_tol": 1e-9, "iter_limit": 2000}
+            self._first = False
+        else:
+            self.model.update(f=c.copy(), bupper=bupper)
+        x, _fval, flag, info = self.model.solve()
+        ok = flag in (1, 2)  # 1 optimal, 2 soft-optimal
+        names = {1: "SOLVED", 2: "SOFT_OPTIMAL", -1: "INFEASIBLE", -2: "CYCLING",
+                 -3: "UNBOUNDED", -4: "ITERLIMIT", -5: "NONCONVEX", -6: "OVERDETERMINED"}
+        return (np.array(x) if ok else None), names.get(int(flag), f"FLAG_{flag}"), ok, \
+            int(info.get("iterations", 0))
+
+
+def make_backend(name: str, qp: LoopQP):
+    """A backend by name (``"piqp"`` or ``"daqp"``)."""
+    if name == "piqp":
+        return _PiqpBackend(qp)
+    if name == "daqp":
+        return _DaqpBackend(qp)
+    raise ValueError(f"unknown QP backend {name!r}; expected one of {BACKENDS}")
