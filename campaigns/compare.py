@@ -44,7 +44,7 @@ from campaigns.compare_tolerances import Tolerances, ToleranceError
 from campaigns.metrics import DEVIATION_BOUNDS
 
 __all__ = ["MetricResult", "PairComparison", "Comparison", "compare_pair", "compare_inputs",
-           "compare_paths", "format_table", "main", "TRACK_SPACING_M"]
+           "compare_paths", "format_table", "differing_rows", "main", "TRACK_SPACING_M"]
 
 PROG = "campaigns.compare"
 
@@ -296,8 +296,32 @@ def format_table(comparison: Comparison) -> str:
         lines.append("  ".join(cells).rstrip())
         if i == 0:
             lines.append("  ".join("-" * w for w in widths))
+    for pair in comparison.pairs:
+        if not pair.passed:
+            lines += differing_rows(pair)
     lines.append(verdict(comparison))
     return "\n".join(lines)
+
+
+#: Columns shown in the rows printed for a failing pair (those both logs have).
+ROW_COLUMNS = ("time_s", "north_m", "east_m", "h_m", "cte_m", "waypoints_reached")
+
+
+def differing_rows(pair: PairComparison) -> list[str]:
+    """The REF and NEW log rows nearest the time of the pair's largest deviation under
+    each alignment (the rows that differ most), as text lines."""
+    names = [c for c in ROW_COLUMNS if c in pair.ref.log.columns and c in pair.new.log.columns]
+    lines = []
+    for label, dev in (("path", pair.path_deviation), ("time", pair.time_deviation)):
+        if not dev.matched or not len(pair.ref.log) or not len(pair.new.log):
+            continue
+        lines.append(f"run {pair.index}: rows at the largest deviation aligned by {label} "
+                     f"({dev.horizontal_max_m:.3f} m at t = {dev.worst_time_s:.1f} s):")
+        lines.append("      " + "  ".join(f"{c:>17}" for c in names))
+        for side, log in (("REF", pair.ref.log), ("NEW", pair.new.log)):
+            row = int(np.argmin(np.abs(log["time_s"] - dev.worst_time_s)))
+            lines.append(f"  {side} " + "  ".join(f"{log[c][row]:17.10g}" for c in names))
+    return lines
 
 
 def verdict(comparison: Comparison) -> str:

@@ -290,6 +290,15 @@ def test_one_shifted_run_fails_and_is_named(campaign, tmp_path, capsys):
     fail_rows = [line for line in out.splitlines() if line.rstrip().endswith("FAIL")
                  or " FAIL " in line]
     assert fail_rows and all(line.split()[0] == "1" for line in fail_rows)
+    # the differing rows are printed: REF's and NEW's east differ by the offset there
+    lines = out.splitlines()
+    at = lines.index(next(x for x in lines if x.startswith(
+        "run 1: rows at the largest deviation aligned by path")))
+    header, ref_row, new_row = lines[at + 1].split(), lines[at + 2].split(), lines[at + 3].split()
+    assert ref_row[0] == "REF" and new_row[0] == "NEW"
+    east = header.index("east_m") + 1
+    assert float(new_row[east]) - float(ref_row[east]) == pytest.approx(offset, abs=1e-6)
+    assert not any(x.startswith("run 0: rows") for x in lines)
     comparison = compare_paths(campaign, new)
     # a shift east is across the north-south legs and along the east-west one
     assert metric(comparison, 1, "horizontal_time_max_m").difference == pytest.approx(
