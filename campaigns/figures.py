@@ -18,6 +18,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from campaigns.flight_log import FlightLog, read_log  # noqa: E402
 from campaigns.metrics import DEVIATION_BOUNDS  # noqa: E402
@@ -129,6 +130,7 @@ def _battery_compute(out_dir: Path, settings, path: Path) -> None:
     ax2.set_yscale("log")
     ax2.set_ylabel("elapsed / simulated")
     ax2.set_xlabel("run")
+    ax2.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax2.grid(True, alpha=0.3, which="both")
     ax2.legend(fontsize=8)
     fig.tight_layout()

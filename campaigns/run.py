@@ -21,6 +21,7 @@ from campaigns.settings import CONTROLLERS, CampaignSettings, SettingsError
 __all__ = ["main", "build_parser"]
 
 PROG = "campaigns.run"
+_MAVLINK_SCHEMES = ("udpout:", "udpin:", "udp:", "udpbcast:", "tcp:", "tcpin:")
 
 
 class UsageError(Exception):
@@ -62,6 +63,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-sim-time", type=float, default=None, metavar="S",
                    help="stop each run at S simulated seconds (default 0: mission end)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--mavlink", metavar="URL", default=None,
+                   help="stream run 0 over MAVLink 2, e.g. udpout:127.0.0.1:14550 "
+                        "(see campaigns.telemetry)")
+    pace = p.add_mutually_exclusive_group()
+    pace.add_argument("--realtime", action="store_true",
+                      help="with --mavlink: run 0 follows the wall clock (the default)")
+    pace.add_argument("--speedup", type=float, default=None, metavar="X",
+                      help="with --mavlink: run 0 flies X times faster than real time")
     p.add_argument("--config", metavar="TOML", default=None,
                    help="take the settings from a campaign.toml (flags given override it)")
     # tests only: break run INDEX on purpose (its plant diverges) to exercise failure handling
@@ -148,6 +157,13 @@ def main(argv: list[str] | None = None) -> int:
             raise UsageError(f"--workers: expected an integer >= 0, got {args.workers}")
         if args.dask is not None and "://" not in args.dask:
             raise UsageError(f"--dask {args.dask!r}: expected an address like tcp://host:8786")
+        if args.mavlink is not None and not args.mavlink.startswith(_MAVLINK_SCHEMES):
+            raise UsageError(f"--mavlink {args.mavlink!r}: expected a pymavlink address "
+                             "such as udpout:127.0.0.1:14550, udpin:0.0.0.0:14550, tcp:host:port")
+        if args.speedup is not None and not (args.speedup > 0):
+            raise UsageError(f"--speedup: expected a factor > 0, got {args.speedup}")
+        if args.mavlink is None and (args.speedup is not None or args.realtime):
+            raise UsageError("--realtime and --speedup pace the --mavlink run: give --mavlink")
         settings = _settings_from_args(args)
         if args.inject_divergence is not None and not (
                 0 <= args.inject_divergence < settings.runs):
@@ -164,7 +180,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
 
     from campaigns.flight_log import atomic_write_text
-    from campaigns.runner import FaultInjection, run_campaign
+    from campaigns.runner import FaultInjection, TelemetryRequest, run_campaign
 
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -174,8 +190,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{PROG}: {settings.runs} runs of {settings.scenario} with "
               f"{settings.controller} at {settings.controller_dt_s} s -> {out}",
               file=sys.stderr)
+        telemetry = (TelemetryRequest(args.mavlink, args.speedup or 1.0)
+                     if args.mavlink is not None else None)
         result = run_campaign(settings, out, workers=args.workers, dask_client=client,
-                              fault=fault)
+                              fault=fault, telemetry=telemetry)
     finally:
         if client is not None:
             client.close()

@@ -25,7 +25,7 @@ from campaigns.records import COMPLETED, FAILED, RunRecord, completed_indices, r
 from campaigns.records import write_summary
 from campaigns.settings import CampaignSettings
 
-__all__ = ["FaultInjection", "RunOutcome", "execute_run", "run_campaign", "CampaignResult"]
+__all__ = ["FaultInjection", "TelemetryRequest", "RunOutcome", "execute_run", "run_campaign", "CampaignResult"]
 
 
 @dataclass(frozen=True)
@@ -42,6 +42,31 @@ class FaultInjection:
 
 
 @dataclass(frozen=True)
+class TelemetryRequest:
+    """Stream run 0 over MAVLink (``campaigns.telemetry``) to ``url``, paced ``speedup``
+    times faster than real time. The link is opened inside the worker that flies run 0."""
+
+    url: str
+    speedup: float = 1.0
+
+
+def _telemetry_observer(settings: CampaignSettings, spec: RunSpec, request: TelemetryRequest):
+    """(observer, link) for the SIL loop's 10 Hz hook, serving the flown mission."""
+    from campaigns import sil
+    from campaigns.fly import TelemetryObserver
+    from campaigns.telemetry import ParameterTable, VehicleLink
+
+    mission = sil.mission_for(settings.mission_path)
+    g = sil.guidance_settings_for(sil.NOMINAL_AIRSPEED_MPS * spec.speed_scale)
+    parameters = ParameterTable.for_guidance(g.proximity_radius_m, g.airspeed_mps,
+                                             g.max_acceptable_cte_m)
+    parameters.writable = False  # the flight's guidance is fixed by the campaign settings
+    link = VehicleLink(request.url, mission, parameters)
+    link.accept_uploads = False
+    return TelemetryObserver(link, mission, request.speedup), link
+
+
+@dataclass(frozen=True)
 class RunOutcome:
     """What a worker sends back: the run's record and its log (None if nothing was flown)."""
 
@@ -50,14 +75,21 @@ class RunOutcome:
 
 
 def execute_run(settings: CampaignSettings, spec: RunSpec,
-                fault: FaultInjection | None = None) -> RunOutcome:
-    """Fly one run in this process; any exception becomes a failed record with its reason."""
+                fault: FaultInjection | None = None,
+                telemetry: TelemetryRequest | None = None) -> RunOutcome:
+    """Fly one run in this process; any exception becomes a failed record with its reason.
+    With ``telemetry``, run 0 is streamed over MAVLink while it flies."""
     from campaigns import sil
 
     start = time.perf_counter()
     broken = fault is not None and fault.run_index == spec.index
+    link = None
     try:
-        flight = sil.fly(settings, spec, fault=fault.kind if broken else None)
+        observer = None
+        if telemetry is not None and spec.index == 0:
+            observer, link = _telemetry_observer(settings, spec, telemetry)
+        flight = sil.fly(settings, spec, fault=fault.kind if broken else None,
+                         observer=observer)
     except Exception as exc:  # noqa: BLE001 - a run's failure must not stop the campaign
         wall = time.perf_counter() - start
         partial = getattr(exc, "partial_log", None)
@@ -66,6 +98,9 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
         reason = (f"{type(exc).__name__}: {exc} "
                   f"({Path(frame.filename).name}:{frame.lineno})")
         return RunOutcome(RunRecord(spec, FAILED, reason, wall, metrics), partial)
+    finally:
+        if link is not None:
+            link.close()
     wall = time.perf_counter() - start
     metrics = compute_metrics(flight.log)
     status, reason = COMPLETED, ""
@@ -108,6 +143,7 @@ def default_workers() -> int:
 
 def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: int = 0,
                  dask_client=None, fault: FaultInjection | None = None,
+                 telemetry: TelemetryRequest | None = None,
                  progress_stream=None) -> CampaignResult:
     """Fly every run not yet complete in ``out_dir`` and write the summary.
 
@@ -123,6 +159,8 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
         Run on this Dask cluster instead of a local pool.
     fault : FaultInjection, optional
         Tests only: break one run on purpose.
+    telemetry : TelemetryRequest, optional
+        Stream run 0 over MAVLink (paced; its wall time then follows the pacing).
     """
     out_dir = Path(out_dir)
     (out_dir / "runs").mkdir(parents=True, exist_ok=True)
@@ -141,16 +179,18 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
             from distributed import as_completed as dask_as_completed
 
             futures = dask_client.map(execute_run, [settings] * len(todo), todo,
-                                      [fault] * len(todo), pure=False)
+                                      [fault] * len(todo), [telemetry] * len(todo),
+                                      pure=False)
             for future in dask_as_completed(futures):
                 progress.update(_store(out_dir, future.result()))
         elif (workers or default_workers()) == 1 or len(todo) <= 1:
             for spec in todo:
-                progress.update(_store(out_dir, execute_run(settings, spec, fault)))
+                progress.update(_store(out_dir, execute_run(settings, spec, fault,
+                                                            telemetry)))
         else:
             n = min(workers or default_workers(), len(todo))
             with ProcessPoolExecutor(max_workers=n) as pool:
-                futures = {pool.submit(execute_run, settings, spec, fault): spec
+                futures = {pool.submit(execute_run, settings, spec, fault, telemetry): spec
                            for spec in todo}
                 for future in as_completed(futures):
                     spec = futures[future]

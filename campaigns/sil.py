@@ -162,7 +162,8 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
         ``"diverge"`` replaces the autopilot by full nose-up elevator, full aileron and idle
         throttle (tests of failure handling only): the plant departs and raises.
     observer : callable, optional
-        Called as ``observer(state, reference, output)`` at every log row (telemetry hook).
+        Called as ``observer(state, reference, output, phi_ref_rad)`` at every log row
+        (the telemetry hook of ``campaigns.fly``).
 
     Raises
     ------
@@ -226,7 +227,7 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
                 rows += 1
                 compute, solves, fallbacks = 0.0, 0, 0
                 if observer is not None:
-                    observer(s, ref, out)
+                    observer(s, ref, out, phi_ref)
                 if ref.done:
                     break
             step(command)

@@ -197,3 +197,47 @@ def test_resume_with_other_settings_is_refused(pool_campaign, short_mission, cap
     err = capsys.readouterr().err
     assert "seed = 5" in err and err.count("\n") == 1
     assert (out / "summary.json").read_text() == before
+
+
+def test_mavlink_streams_run_0(short_mission, tmp_path):
+    """``--mavlink`` streams run 0 to a ground station (a pymavlink peer on loopback)."""
+    import socket
+
+    os.environ.setdefault("MAVLINK20", "1")
+    from pymavlink import mavutil
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}")
+    out = tmp_path / "mav"
+    cmd = [sys.executable, "-m", "campaigns.run", str(short_mission), "--runs", "2",
+           "--workers", "1", "--no-plots", "--max-sim-time", "8", "--out", str(out),
+           "--mavlink", f"udpout:127.0.0.1:{port}", "--speedup", "8"]
+    env = dict(os.environ, PYTHONPATH=str(REPO), MAVLINK20="1")
+    proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    seen: dict[str, int] = {}
+    positions = []
+    try:
+        deadline = time.monotonic() + 180
+        while time.monotonic() < deadline:
+            msg = gcs.recv_match(blocking=True, timeout=0.5)
+            if msg is None:
+                if proc.poll() is not None:
+                    break
+                continue
+            seen[msg.get_type()] = seen.get(msg.get_type(), 0) + 1
+            if msg.get_type() == "GLOBAL_POSITION_INT":
+                positions.append((msg.lat * 1e-7, msg.lon * 1e-7, msg.relative_alt * 1e-3))
+    finally:
+        proc.wait(timeout=120)
+        gcs.close()
+    assert proc.returncode == 0, proc.stderr.read().decode()[-2000:]
+    assert seen.get("HEARTBEAT", 0) >= 1
+    # 8 s simulated at 10 Hz: about 80 position messages of run 0 only
+    assert 40 <= seen.get("GLOBAL_POSITION_INT", 0) <= 100
+    lat, lon, alt = positions[-1]
+    assert abs(lat - 45.0) < 0.01 and abs(lon - 9.0) < 0.01 and abs(alt - 100.0) < 10.0
+    summary = json.loads((out / "summary.json").read_text())
+    assert [r["status"] for r in summary["runs"]] == ["completed", "completed"]

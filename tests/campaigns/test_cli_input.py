@@ -23,6 +23,9 @@ from campaigns.run import main
     (["{plan}", "--seed", "-1"], "seed"),
     (["{plan}", "--frobnicate"], "unrecognized arguments"),
     (["{plan}", "--dask", "localhost"], "--dask"),
+    (["{plan}", "--mavlink", "14550"], "--mavlink"),
+    (["{plan}", "--mavlink", "udpout:127.0.0.1:14550", "--speedup", "0"], "--speedup"),
+    (["{plan}", "--speedup", "4"], "give --mavlink"),
 ])
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, argv, needle):
     plan = tmp_path / "m.plan"
