@@ -104,7 +104,7 @@ def comparison_table(result: dict) -> str:
     def line(label, key, spec, scale=1.0):
         values = [rows[n].get(key) for n in names]
         lines.append(f"| {label} | " + " | ".join(
-            _fmt(None if v is None else v * scale, spec) for v in values) + " |")
+            _fmt(v * scale if isinstance(v, float) else v, spec) for v in values) + " |")
 
     line("status", "status", "s")
     line("simulated time [s]", "sim_time_s", ".1f")
