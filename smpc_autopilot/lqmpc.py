@@ -68,7 +68,8 @@ def lqmpc_loop_design(name: str, model, settings: SMPCSettings) -> LoopDesign:
     rhs += list(b0)
     kinds += ["first_step_input"] * len(b0)
     Z = np.array(rows)
-    v_box = np.tile(settings.v_box_fraction * (spec.u_hi - spec.u_lo), T)
+    # classical MPC: v is free (u = K dx + v); a wide box only keeps the QP bounded
+    v_box = np.tile(1e3 * (spec.u_hi - spec.u_lo), T)
     rho = np.array([np.max(np.abs(np.linalg.eigvals(A + B @ K)))])
     info = {"samples_per_constraint": 1, "constraints_sampled": len(rhs),
             "constraints_after_reduction": len(rhs), "design_time_s": time.perf_counter() - t0,

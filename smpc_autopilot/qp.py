@@ -112,8 +112,10 @@ class _PiqpBackend:
         s = self.solver.settings
         s.verbose = False
         s.compute_timings = False
-        s.eps_abs = 1e-9
-        s.eps_rel = 1e-10
+        # tight: the cost is flat along the cheap elevator directions (R = 3e-3), so v is
+        # only as accurate as the optimality tolerance allows
+        s.eps_abs = 1e-11
+        s.eps_rel = 1e-12
         s.max_iter = 100
         self.qp = qp
         self._first = True

@@ -1,0 +1,83 @@
+import time
+
+import numpy as np
+
+from smpc_autopilot.design import design_smpc
+from smpc_autopilot.sampling import sample_count
+
+from .synthetic_models import synthetic_linearize
+
+
+def test_design_contract(small_design, small_settings):
+    for loop, n, m in ((small_design.longitudinal, 5, 2), (small_design.lateral, 4, 1)):
+        T = small_settings.horizon_steps
+        assert loop.K.shape == (m, n) and loop.S.shape == (n + T * m,) * 2
+        assert loop.G_v.shape[1] == T * m and loop.G_x.shape[1] == n
+        assert np.all(loop.G_ax >= 0) and np.all(loop.G_t >= 0)
+        assert loop.spectral_radius_max < 1.0
+        assert np.all(loop.lyap_vertex_max <= 1e-6 * np.max(np.abs(loop.P)))
+        info = loop.info
+        assert info["samples_per_constraint"] == 400
+        # every sampled (step, row, side) becomes one row; before counts N per row
+        c = info["counts_by_kind"]
+        assert c["state"]["before"] == 400 * c["state"]["after"]
+        assert info["constraints_after_reduction"] == len(loop.h)
+        assert info["feasible_at_trim"]
+        assert np.all(np.linalg.eigvalsh(0.5 * (loop.S + loop.S.T)) > -1e-9 * np.abs(loop.S).max())
+
+
+def test_sample_count_from_bound_when_not_overridden(small_settings):
+    s = small_settings.replace(sample_count_override=0)
+    assert sample_count(s.horizon_steps * 2, s.epsilon, s.delta) > 400
+
+
+def test_cache_hit_is_fast_and_keyed_by_settings(small_settings, tmp_path):
+    t0 = time.perf_counter()
+    d1 = design_smpc(small_settings, models_provider=synthetic_linearize, cache_dir=tmp_path)
+    t1 = time.perf_counter()
+    d2 = design_smpc(small_settings, models_provider=synthetic_linearize, cache_dir=tmp_path)
+    t2 = time.perf_counter()
+    assert not d1.cache_hit and d2.cache_hit and d1.cache_path == d2.cache_path
+    assert t2 - t1 < 0.5 and t2 - t1 < t1 - t0
+    for a, b in ((d1.longitudinal, d2.longitudinal), (d1.lateral, d2.lateral)):
+        assert np.array_equal(a.G_v, b.G_v) and np.array_equal(a.S, b.S)
+        assert a.info["counts_by_kind"] == b.info["counts_by_kind"]
+    d3 = design_smpc(small_settings.replace(seed=8), models_provider=synthetic_linearize,
+                     cache_dir=tmp_path)
+    assert d3.cache_path != d1.cache_path and not d3.cache_hit
+    assert len(list(tmp_path.glob("*.npz"))) == 2 and not list(tmp_path.glob("*.tmp*"))
+
+
+def test_provider_without_fingerprint_is_keyed_by_its_models(small_settings, tmp_path):
+    def provider(**kw):
+        return synthetic_linearize(**kw)
+
+    def provider_other(**kw):
+        lm = synthetic_linearize(**kw)
+        import dataclasses
+        return dataclasses.replace(lm, lateral=dataclasses.replace(lm.lateral, A=lm.lateral.A * 0.999))
+
+    s = small_settings.replace(interpolation_check_points=0, horizon_steps=2, sample_count_override=50)
+    a = design_smpc(s, models_provider=provider, cache_dir=tmp_path)
+    b = design_smpc(s, models_provider=provider_other, cache_dir=tmp_path)
+    assert a.key != b.key
+
+
+def test_exact_reduction_design_is_not_more_conservative(small_settings, tmp_path, rng):
+    s = small_settings.replace(horizon_steps=2, sample_count_override=120,
+                               interpolation_check_points=0)
+    dc = design_smpc(s, models_provider=synthetic_linearize, cache_dir=tmp_path)
+    de = design_smpc(s.replace(reduction_method="exact"), models_provider=synthetic_linearize,
+                     cache_dir=tmp_path)
+    from smpc_autopilot.qp import LoopQP
+    for lc, le in ((dc.longitudinal, de.longitudinal), (dc.lateral, de.lateral)):
+        assert le.info["reduction_method"] == "exact" and np.all(le.G_t == 0)
+        qc, qe = LoopQP(lc, "daqp"), LoopQP(le, "daqp")
+        n_c = n_e = 0
+        for _ in range(40):
+            dx = rng.uniform(-1, 1, lc.n) * lc.state_box * 0.2
+            ok_c, ok_e = qc.solve(dx).ok, qe.solve(dx).ok
+            assert not (ok_c and not ok_e)     # compress feasible => exact feasible
+            n_c += ok_c
+            n_e += ok_e
+        assert n_e >= n_c

@@ -1,0 +1,41 @@
+import numpy as np
+import pytest
+
+from smpc_autopilot.qp import LoopQP
+
+
+@pytest.mark.parametrize("loop_name", ["longitudinal", "lateral"])
+def test_piqp_equals_daqp_on_random_feasible_states(small_design, loop_name, rng):
+    loop = getattr(small_design, loop_name)
+    a, b = LoopQP(loop, "piqp"), LoopQP(loop, "daqp")
+    solved = 0
+    for _ in range(60):
+        dx = rng.uniform(-1, 1, loop.n) * loop.state_box * 0.1
+        sa, sb = a.solve(dx), b.solve(dx)
+        assert sa.ok == sb.ok, (sa.status, sb.status)
+        if sa.ok:
+            solved += 1
+            assert np.max(np.abs(sa.v - sb.v)) < 1e-6
+            # feasibility of the returned v against the design rows
+            assert np.all(loop.G_v @ sa.v + loop.G_t @ np.abs(sa.v) <= loop.rhs(dx) + 1e-7)
+    assert solved >= 30
+
+
+def test_qp_optimum_is_the_cost_minimizer_when_unconstrained(small_design):
+    # at dx = 0 the unconstrained minimizer v = 0 is feasible, hence optimal
+    loop = small_design.longitudinal
+    sol = LoopQP(loop, "piqp").solve(np.zeros(loop.n))
+    assert sol.ok and np.max(np.abs(sol.v)) < 1e-7
+
+
+def test_infeasible_is_reported(small_design):
+    loop = small_design.lateral
+    for backend in ("piqp", "daqp"):
+        sol = LoopQP(loop, backend).solve(loop.state_box * 2.5)
+        assert not sol.ok and sol.status
+
+
+def test_unknown_backend():
+    with pytest.raises(ValueError, match="unknown QP backend"):
+        from smpc_autopilot.qp import make_backend
+        make_backend("osqp", None)

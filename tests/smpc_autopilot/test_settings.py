@@ -1,0 +1,47 @@
+import pytest
+
+from smpc_autopilot.settings import SettingsError, SMPCSettings
+
+
+def test_defaults_are_the_papers_tables():
+    s = SMPCSettings()
+    assert s.horizon_steps == 15 and s.epsilon == 0.05 and s.delta == 1e-3 and s.dt_s == 0.1
+    assert s.q_long_diag == (1e6, 40.0, 40.0, 1e5, 1e5)
+    assert s.r_long_diag == (400.0, 3e-3)
+    assert s.q_lat_diag == (10.0, 10.0, 10.0, 1e6)
+    assert s.r_lat_diag == (1e6,)
+    assert s.state_box_long_si == (2.0, 0.1, 0.1, 0.1, 2.0)
+    assert s.state_box_lat_si == (2.0, 0.1, 0.1, 0.1)
+    assert s.noise_long_halfwidth_si == (1.5, 1e-2, 1e-2, 1e-2, 0.1)
+    assert s.noise_lat_halfwidth_si == (1.5, 1e-2, 1e-2, 1e-2)
+    assert s.elevator_limit == 0.2 and s.aileron_limit == 0.2
+    assert (s.throttle_min, s.throttle_max) == (0.0, 1.0)
+    assert s.uncertainty_fraction == 0.3
+
+
+@pytest.mark.parametrize("field,value,word", [
+    ("epsilon", 0.0, "epsilon"), ("epsilon", 1.0, "epsilon"), ("delta", 2.0, "delta"),
+    ("horizon_steps", 0, "horizon_steps"), ("q_long_diag", (1, 0, 1, 1, 1), "positive definite"),
+    ("r_lat_diag", (-1.0,), "positive definite"), ("q_lat_diag", (1, 1, 1), "4 values"),
+    ("reduction_method", "magic", "reduction_method"), ("dt_s", -0.1, "dt_s"),
+])
+def test_bad_values_raise_one_line_naming_the_field(field, value, word):
+    with pytest.raises(SettingsError) as exc:
+        SMPCSettings(**{field: value})
+    assert word in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_toml_round_trip_and_unknown_key(tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text("[smpc]\nhorizon_steps = 5\nq_lat_diag = [1.0, 2.0, 3.0, 4.0]\n")
+    s = SMPCSettings.from_toml(p)
+    assert s.horizon_steps == 5 and s.q_lat_diag == (1.0, 2.0, 3.0, 4.0)
+    p.write_text("horizon_step = 5\n")
+    with pytest.raises(SettingsError, match="unknown setting 'horizon_step'"):
+        SMPCSettings.from_toml(p)
+
+
+def test_frozen():
+    s = SMPCSettings()
+    with pytest.raises(Exception):
+        s.epsilon = 0.1  # type: ignore[misc]
