@@ -1,0 +1,209 @@
+"""Guidance settings: every parameter of the waypoint guidance and the heading loop.
+
+One frozen record, units in the field names, ranges checked at construction, loadable from
+TOML (an unknown key is an error). The defaults are those of the MH850 at its cruise point:
+13.5 m/s, 100 m above home, a 30 deg bank limit (minimum turn radius
+``V**2 / (g tan 30 deg) = 32.2 m``) and the paper's 20 m proximity radius.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = ["GRAVITY_MPS2", "LEG_TOLERANCE_M", "GuidanceSettings", "SettingsError"]
+
+#: Standard gravity, m/s^2 (the turn rate of a coordinated turn is ``g tan(phi) / V``).
+GRAVITY_MPS2 = 9.80665
+#: A leg may fall short of the proximity radius by this much (rounding through latitude
+#: and longitude), m.
+LEG_TOLERANCE_M = 1e-3
+
+
+class SettingsError(ValueError):
+    """A guidance setting is out of range, or a settings file is malformed."""
+
+
+@dataclass(frozen=True)
+class GuidanceSettings:
+    """Parameters of the waypoint guidance, the reference smoother and the heading loop.
+
+    Attributes
+    ----------
+    guidance_period_s : float
+        Period of :meth:`WaypointGuidance.update` and of the heading loop, s.
+    airspeed_mps : float
+        Cruise airspeed reference ``u_ref``, m/s.
+    altitude_m : float
+        Altitude above home of the missions built by :mod:`guidance.patterns`, m.
+    proximity_radius_m : float
+        A waypoint is reached when the aircraft is inside this circle around it (the
+        paper's proximity distance). It is also the shortest leg a mission may have: a
+        shorter leg would put the next waypoint inside the circle of the previous one.
+    max_acceptable_cte_m : float
+        Half-width of the no-correction zone: on a leg, the cross-track correction acts only
+        while ``|CTE|`` is larger than this.
+    cte_gain_radpm : float
+        Course correction per metre of cross-track error outside the no-correction zone
+        (the slope of the intercept law at small errors), rad/m.
+    max_intercept_deg : float
+        Largest angle between the commanded course and the leg, deg; below 90 deg, so the
+        aircraft always makes progress along the leg and cannot circle a waypoint.
+    turn_rate_limit_dps : float
+        Turn-rate limit of the heading reference, deg/s; must be reachable within the bank
+        limit at the cruise airspeed (``g tan(bank) / V``).
+    turn_exit_tolerance_deg : float
+        A turn without a plan (less than 1 deg of heading to change at the waypoint) ends
+        when the course is within this angle of the commanded course.
+    heading_lag_s : float
+        Time constant with which the aircraft's heading follows the heading reference (the
+        heading loop and the roll response together), s: the turn planner's model of the
+        aircraft. 0 plans as if the aircraft flew the reference exactly.
+    airspeed_rate_limit_mps2 : float
+        Rate limit of the airspeed reference, m/s^2.
+    climb_rate_limit_mps : float
+        Rate limit of the altitude reference, m/s.
+    wind_correction : bool
+        Convert the commanded course into a heading with a wind estimate (wind triangle),
+        so the ground track, not the nose, follows the leg. Without it a crosswind leaves a
+        steady cross-track error of ``w / (V cte_gain)`` outside the no-correction zone.
+    wind_filter_time_constant_s : float
+        Time constant of the first-order filter on the wind estimate, s.
+    heading_kp : float
+        Proportional gain of the heading PID, rad of bank per rad of heading error.
+    heading_ki_per_s : float
+        Integral gain of the heading PID, rad of bank per rad s of heading error.
+    heading_kd_s : float
+        Derivative gain of the heading PID, rad of bank per rad/s of heading-error rate.
+    heading_derivative_filter_s : float
+        Time constant of the first-order filter on the derivative term, s.
+    bank_limit_deg : float
+        Limit on the bank-angle reference ``|phi_ref|``, deg.
+    bank_rate_limit_dps : float
+        Limit on the rate of change of ``phi_ref``, deg/s. It also bounds the turn
+        acceleration of the heading reference, ``g / V`` times this rate.
+    """
+
+    guidance_period_s: float = 0.1
+    airspeed_mps: float = 13.5
+    altitude_m: float = 100.0
+    proximity_radius_m: float = 20.0
+    max_acceptable_cte_m: float = 2.0
+    cte_gain_radpm: float = 0.025
+    max_intercept_deg: float = 45.0
+    turn_rate_limit_dps: float = 20.0
+    turn_exit_tolerance_deg: float = 10.0
+    heading_lag_s: float = 0.0
+    airspeed_rate_limit_mps2: float = 0.5
+    climb_rate_limit_mps: float = 2.0
+    wind_correction: bool = True
+    wind_filter_time_constant_s: float = 5.0
+    heading_kp: float = 1.0
+    heading_ki_per_s: float = 0.02
+    heading_kd_s: float = 0.2
+    heading_derivative_filter_s: float = 0.3
+    bank_limit_deg: float = 30.0
+    bank_rate_limit_dps: float = 15.0
+
+    def __post_init__(self) -> None:
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if field.type == "bool":
+                if not isinstance(value, bool):
+                    raise SettingsError(f"{field.name}: expected true or false, got {value!r}")
+                continue
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise SettingsError(f"{field.name}: expected a number, got {value!r}")
+            if not math.isfinite(value):
+                raise SettingsError(f"{field.name}: expected a finite number, got {value!r}")
+        positive = ("guidance_period_s", "airspeed_mps", "proximity_radius_m", "cte_gain_radpm",
+                    "turn_rate_limit_dps", "turn_exit_tolerance_deg", "airspeed_rate_limit_mps2",
+                    "climb_rate_limit_mps", "wind_filter_time_constant_s", "heading_kp",
+                    "heading_derivative_filter_s", "bank_rate_limit_dps")
+        for name in positive:
+            if getattr(self, name) <= 0:
+                raise SettingsError(f"{name}: expected a value > 0, got {getattr(self, name)!r}")
+        for name in ("max_acceptable_cte_m", "heading_ki_per_s", "heading_kd_s",
+                     "heading_lag_s"):
+            if getattr(self, name) < 0:
+                raise SettingsError(f"{name}: expected a value >= 0, got {getattr(self, name)!r}")
+        if not 0 < self.max_intercept_deg < 90:
+            raise SettingsError(
+                f"max_intercept_deg: expected 0 < value < 90, got {self.max_intercept_deg!r}")
+        if not 0 < self.bank_limit_deg < 90:
+            raise SettingsError(
+                f"bank_limit_deg: expected 0 < value < 90, got {self.bank_limit_deg!r}")
+        if self.max_acceptable_cte_m >= self.proximity_radius_m:
+            raise SettingsError(
+                f"max_acceptable_cte_m: expected less than proximity_radius_m "
+                f"({self.proximity_radius_m} m), got {self.max_acceptable_cte_m!r}")
+        reachable = math.degrees(self.max_turn_rate_radps)
+        if self.turn_rate_limit_dps > reachable:
+            raise SettingsError(
+                f"turn_rate_limit_dps: {self.turn_rate_limit_dps} deg/s needs more than the "
+                f"{self.bank_limit_deg} deg bank limit allows at {self.airspeed_mps} m/s "
+                f"(at most {reachable:.1f} deg/s)")
+
+    @property
+    def max_turn_rate_radps(self) -> float:
+        """Turn rate at the bank limit and cruise airspeed, ``g tan(bank_limit) / V``, rad/s."""
+        return GRAVITY_MPS2 * math.tan(math.radians(self.bank_limit_deg)) / self.airspeed_mps
+
+    @property
+    def turn_radius_m(self) -> float:
+        """Radius of a turn at the turn-rate limit and cruise airspeed, ``V / omega``, m."""
+        return self.airspeed_mps / math.radians(self.turn_rate_limit_dps)
+
+    @property
+    def min_turn_radius_m(self) -> float:
+        """Radius of a turn at the bank limit and cruise airspeed, ``V**2 / (g tan phi)``, m."""
+        return self.airspeed_mps / self.max_turn_rate_radps
+
+    @classmethod
+    def from_mapping(cls, values: dict, source: str = "settings") -> GuidanceSettings:
+        """Build from a mapping of field names; ``source`` names it in error messages.
+
+        Raises
+        ------
+        SettingsError
+            One line naming ``source`` and the key: unknown key, or a value out of range.
+        """
+        names = {f.name for f in dataclasses.fields(cls)}
+        for key in values:
+            if key not in names:
+                raise SettingsError(f"{source}: {key}: unknown guidance setting")
+        try:
+            return cls(**values)
+        except SettingsError as exc:
+            raise SettingsError(f"{source}: {exc}") from None
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> GuidanceSettings:
+        """Read settings from a TOML file of ``name = value`` lines (missing keys default).
+
+        Raises
+        ------
+        SettingsError
+            One line naming the file and the key or the TOML problem.
+        """
+        path = Path(path)
+        try:
+            with path.open("rb") as handle:
+                values = tomllib.load(handle)
+        except OSError as exc:
+            raise SettingsError(f"{path}: cannot read ({exc.strerror})") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise SettingsError(f"{path}: invalid TOML ({exc})") from None
+        return cls.from_mapping(values, str(path))
+
+    def to_toml(self) -> str:
+        """The settings as TOML text that :meth:`from_toml` reads back identically."""
+        lines = []
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            text = str(value).lower() if isinstance(value, bool) else repr(float(value))
+            lines.append(f"{field.name} = {text}")
+        return "\n".join(lines) + "\n"

@@ -1,0 +1,298 @@
+"""Turn planning: which way, and how far, to turn so the aircraft lands on the next line.
+
+When a waypoint is reached the aircraft is still on the old leg, up to 20 m (the proximity
+radius) before the corner, and its turn radius is about 40 m. Turning straight toward the
+new course ("C") then overshoots the new line; between the paddy field's lines, 20 m
+apart, a 180 deg turn ends about 60 m beyond the next line. Two turns of opposite
+directions ("CC": away from the line by ``beta``, then back to the leg's heading) land on
+it: for two arcs of radius ``rho`` (leg frame: ``y`` to the right of the leg, ``theta``
+the heading relative to it, ``s1 = +1`` right) the condition is
+``cos(theta1) = (cos(theta0) + 1 + y0 / (s1 rho)) / 2``, the Dubins path to a line; for
+the 20 m reversal it is the "bulb" turn, about 75 deg away and 255 deg back.
+
+Two arcs joined at a point are not flyable, though: reversing the bank takes seconds. So
+the planner predicts each candidate with the smoother's own heading tracker
+(:func:`guidance.smoother.track_heading`) at the guidance period, the aircraft flying the
+reference heading at airspeed ``V`` in the estimated wind, and finds ``beta`` by bisection
+on the predicted cross-track error at the end of the turn:
+
+1. predict "C"; take it if it ends within ``tolerance_m`` of the line, or short of it
+   (the straight-phase law then intercepts the line, no overshoot);
+2. otherwise scan ``beta`` in 45 deg steps for both ``s1`` (and where ``beta`` alone
+   reaches the leg's heading, the start of the overshoot-and-back "S"), bisect the sign
+   changes
+   of the end cross-track error, cheapest first, the cost being the time to a fixed
+   point far down the leg (the shortest path, as Dubins'); take the first that lands on
+   the line before the circle of the waypoint the leg leads to (``latest_landing_m``):
+   a turn that skipped the leg would reach that waypoint before being on its line. This
+   is what picks the bulb for the paddy field: the loop the other way lands at the
+   middle of the line, past its first waypoint;
+3. no "CC" lands (rare): take "C".
+
+The plan is a list of heading sweeps ``(direction, angle)`` that
+:class:`TurnExecution` feeds to the smoother as forced-direction turns, so the flown
+reference is the predicted one. A prediction costs a few hundred tracker steps; plans are
+made only when a waypoint is reached.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from guidance.angles import wrap_pi
+from guidance.cross_track import Leg
+from guidance.smoother import track_heading
+
+__all__ = ["TurnExecution", "TurnModel", "TurnPlan", "plan_turn", "predict_turn"]
+
+_TWO_PI = 2.0 * math.pi
+#: A sweep counts as done within this angle of its end, rad (the tracker's linear zone
+#: then finishes it).
+DONE_RAD = math.radians(1.0)
+_SCAN_POINTS = 8
+_S_STEP_RAD = math.radians(45.0)
+_ROOT_ITERATIONS = 8
+#: Slack on ``latest_landing_m`` when screening the scan's brackets, m.
+_SCAN_MARGIN_M = 60.0
+_MAX_STEPS = 2000
+
+
+@dataclass(frozen=True, slots=True)
+class TurnModel:
+    """What a prediction needs: the tracker's limits and the aircraft's motion.
+
+    Attributes
+    ----------
+    turn_rate_limit_radps, turn_acceleration_limit_radps2, dt_s : float
+        The smoother's limits and step.
+    airspeed_mps : float
+        Airspeed, m/s.
+    wind_north_mps, wind_east_mps : float
+        Wind estimate, m/s.
+    heading_lag_s : float
+        Time constant of the aircraft's heading behind the reference (heading loop and roll
+        response), s; 0 for an aircraft on the reference.
+    """
+
+    turn_rate_limit_radps: float
+    turn_acceleration_limit_radps2: float
+    dt_s: float
+    airspeed_mps: float
+    wind_north_mps: float = 0.0
+    wind_east_mps: float = 0.0
+    heading_lag_s: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class TurnPlan:
+    """Heading sweeps of a turn and where it is predicted to end.
+
+    Attributes
+    ----------
+    sweeps : tuple of (int, float)
+        ``(direction, angle)``: +1 right (clockwise), -1 left; angle >= 0, rad.
+    end_cross_track_m : float
+        Predicted cross-track error on the leg when the turn ends, m.
+    cost_s : float
+        Predicted duration of the turn minus the distance it lands down the leg over the
+        airspeed (the time to a fixed point far down the leg, less a constant), s.
+    """
+
+    sweeps: tuple[tuple[int, float], ...]
+    end_cross_track_m: float
+    cost_s: float
+
+    @property
+    def kind(self) -> str:
+        """``"C"`` for one turn, ``"CC"`` for away-then-back."""
+        return "C" * len(self.sweeps)
+
+
+def predict_turn(north_m: float, east_m: float, heading_rad: float, rate_radps: float,
+                 sweeps, model: TurnModel,
+                 aircraft_heading_rad: float | None = None) -> tuple[float, float, float]:
+    """Fly the sweeps with the heading tracker; return ``(north, east, duration)``.
+
+    Mirrors :class:`TurnExecution` step for step: each period the sweep still to go is the
+    tracker's ``to_go``, and a sweep ends within ``DONE_RAD`` of its end. The aircraft's
+    heading follows the reference with the lag ``model.heading_lag_s``, starting from
+    ``aircraft_heading_rad`` (the reference when omitted).
+    """
+    r_max, a_max, dt = (model.turn_rate_limit_radps, model.turn_acceleration_limit_radps2,
+                        model.dt_s)
+    v, w_north, w_east = model.airspeed_mps, model.wind_north_mps, model.wind_east_mps
+    follow = 1.0 - math.exp(-dt / model.heading_lag_s) if model.heading_lag_s > 0 else 1.0
+    flown = heading_rad if aircraft_heading_rad is None else (
+        heading_rad + wrap_pi(aircraft_heading_rad - heading_rad))
+    steps = 0
+    for direction, angle in sweeps:
+        swept = 0.0
+        while steps < _MAX_STEPS:
+            to_go = direction * (angle - swept)
+            if abs(to_go) < DONE_RAD:
+                break
+            new_heading, rate_radps = track_heading(heading_rad, rate_radps, to_go, r_max,
+                                                    a_max, dt)
+            # the aircraft is given this reference now and flies the next period with it,
+            # turning at its rate: toward new_heading + rate dt, behind it by the lag
+            new_flown = flown + follow * (new_heading + rate_radps * dt - flown)
+            mid = 0.5 * (flown + new_flown)
+            north_m += (v * math.cos(mid) + w_north) * dt
+            east_m += (v * math.sin(mid) + w_east) * dt
+            swept += direction * (new_heading - heading_rad)
+            heading_rad, flown = new_heading, new_flown
+            steps += 1
+    return north_m, east_m, steps * dt
+
+
+def _leg_heading(leg: Leg, model: TurnModel) -> float:
+    """Heading that flies the leg's course in the wind (wind triangle)."""
+    course = leg.course_rad
+    cross = (model.wind_east_mps * math.cos(course)
+             - model.wind_north_mps * math.sin(course)) / model.airspeed_mps
+    return course - math.asin(max(-0.9, min(0.9, cross)))
+
+
+def plan_turn(north_m: float, east_m: float, heading_rad: float, rate_radps: float, leg: Leg,
+              model: TurnModel, tolerance_m: float, latest_landing_m: float | None = None,
+              aircraft_heading_rad: float | None = None) -> TurnPlan | None:
+    """Plan the turn from the current reference onto the line of ``leg`` (module docstring).
+
+    Parameters
+    ----------
+    north_m, east_m : float
+        Aircraft position, m.
+    heading_rad, rate_radps : float
+        The smoother's heading reference and turn rate now.
+    leg : Leg
+        The leg whose line to join.
+    model : TurnModel
+        Tracker limits, airspeed and wind.
+    tolerance_m : float
+        A turn ending within this distance of the line lands on it, m.
+    latest_landing_m : float, optional
+        A two-turn plan must land at most this far along the leg (before the circle of
+        the waypoint it leads to); the leg's length when omitted.
+    aircraft_heading_rad : float, optional
+        The aircraft's heading now, for the lag model; the reference's when omitted.
+
+    Returns
+    -------
+    TurnPlan or None
+        None when the heading already is the leg's (less than 1 deg to turn).
+    """
+    target = _leg_heading(leg, model)
+    to_go = wrap_pi(target - heading_rad)
+    if abs(to_go) < DONE_RAD:
+        return None
+    speed = model.airspeed_mps
+    latest = leg.length_m if latest_landing_m is None else latest_landing_m
+
+    def predict(sweeps) -> tuple[float, float, float]:
+        """End cross-track error, how far along the leg the turn lands, and the cost: the
+        time to a fixed point far down the leg, less a constant."""
+        n, e, duration = predict_turn(north_m, east_m, heading_rad, rate_radps, sweeps, model,
+                                      aircraft_heading_rad)
+        along = leg.along_track_m(n, e)
+        return leg.cross_track_m(n, e), along, duration - along / speed
+
+    single = ((1 if to_go > 0 else -1, abs(to_go)),)
+    y_single, _, cost_single = predict(single)
+    y_start = leg.cross_track_m(north_m, east_m)
+    # short of the line (same side as now, not at it): the straight law intercepts it
+    if abs(y_single) <= tolerance_m or (y_single * y_start > 0
+                                        and abs(y_single) < abs(y_start)):
+        return TurnPlan(single, y_single, cost_single)
+
+    def sweeps_for(s1: int, beta: float):
+        gamma = (s1 * (heading_rad + s1 * beta - target)) % _TWO_PI
+        if gamma > _TWO_PI - 1e-9:  # beta turns exactly to the target heading
+            gamma = 0.0
+        return ((s1, beta), (-s1, gamma))
+
+    def solve(s1: int, low: float, y_low: float, high: float, y_high: float):
+        """A plan landing on the line for beta in [low, high], where the end CTE changes
+        sign (Illinois regula falsi), or None if it lands too late or not on the line."""
+        side = 0
+        for _ in range(_ROOT_ITERATIONS):
+            beta = (low * y_high - high * y_low) / (y_high - y_low)
+            sweeps = sweeps_for(s1, beta)
+            y, along, cost = predict(sweeps)
+            if abs(y) <= tolerance_m:
+                return TurnPlan(sweeps, y, cost) if along <= latest else None
+            if y * y_high > 0:
+                high, y_high = beta, y
+                if side == -1:
+                    y_low *= 0.5
+                side = -1
+            else:
+                low, y_low = beta, y
+                if side == 1:
+                    y_high *= 0.5
+                side = 1
+        return None
+
+    def scan(s1: int, betas) -> list:
+        """Brackets ``(cost, s1, low, y_low, high, y_high)`` of sign changes of the end CTE
+        over increasing ``betas`` on which the return sweep varies continuously (it grows
+        with beta, and wraps to 0 where beta alone reaches the target heading)."""
+        found, previous = [], None
+        for beta in betas:
+            sweeps = sweeps_for(s1, beta)
+            y, along, cost = predict(sweeps)
+            # a bracket landing well past `latest` at both ends cannot qualify
+            if (previous is not None and previous[1] * y <= 0 and sweeps[1][1] > previous[3]
+                    and min(along, previous[4]) <= latest + _SCAN_MARGIN_M):
+                found.append((min(cost, previous[2]), s1, previous[0], previous[1], beta, y))
+            previous = (beta, y, cost, sweeps[1][1], along)
+        return found
+
+    # first the overshoot-and-back "S" next to each direction's plain turn, then all of beta
+    for stage in ("s", "all"):
+        brackets = []
+        for s1 in (1, -1):
+            wrap = (s1 * (target - heading_rad)) % _TWO_PI
+            if stage == "s":
+                betas = [wrap, wrap + _S_STEP_RAD] if wrap + _S_STEP_RAD < _TWO_PI else []
+            else:
+                betas = sorted({(k + 0.5) * _TWO_PI / _SCAN_POINTS
+                                for k in range(_SCAN_POINTS)} | {wrap})
+            brackets += scan(s1, [beta for beta in betas if beta > 0.0])
+        plans = [plan for plan in (solve(*bracket[1:]) for bracket in sorted(brackets))
+                 if plan is not None]
+        if plans:
+            return min(plans, key=lambda plan: plan.cost_s)
+    return TurnPlan(single, y_single, cost_single)
+
+
+class TurnExecution:
+    """Feeds a plan's sweeps to the smoother, one forced-direction turn after the other."""
+
+    __slots__ = ("plan", "_index", "_swept", "_last")
+
+    def __init__(self, plan: TurnPlan, heading_rad: float) -> None:
+        self.plan = plan
+        self._index = 0
+        self._swept = 0.0
+        self._last = heading_rad
+
+    def to_go(self, heading_rad: float) -> float | None:
+        """Signed angle the reference still has to turn (for the smoother), or None when
+        the plan is done; ``heading_rad`` is the smoother's heading now."""
+        self._swept_update(heading_rad)
+        sweeps = self.plan.sweeps
+        while self._index < len(sweeps):
+            direction, angle = sweeps[self._index]
+            to_go = direction * (angle - self._swept)
+            if abs(to_go) >= DONE_RAD:
+                return to_go
+            self._index += 1
+            self._swept = 0.0
+        return None
+
+    def _swept_update(self, heading_rad: float) -> None:
+        if self._index < len(self.plan.sweeps):
+            direction = self.plan.sweeps[self._index][0]
+            self._swept += direction * wrap_pi(heading_rad - self._last)
+        self._last = heading_rad

@@ -1,0 +1,391 @@
+"""Waypoint guidance: phases, proximity circle, no-correction zone, mission end, loop.
+
+Every guidance period (0.1 s) :meth:`WaypointGuidance.update` reads the aircraft's
+position, ground velocity and heading in the local frame and gives the references
+``u_ref``, ``h_ref``, ``psi_ref`` with the active leg, the cross-track error and the phase,
+as in the paper's "Guidance Algorithm":
+
+* **approach**: from where the guidance is engaged to the first waypoint;
+* **turn**: when a waypoint is reached, onto the next leg at the turn-rate limit. The turn
+  is planned (:mod:`guidance.turns`): one turn toward the leg when that lands on its line,
+  else away-then-back, which lands on it (an "S" at an ordinary corner, the wide "bulb"
+  turn between the paddy field's lines 20 m apart); the smoother flies it;
+* **straight**: along the leg, with the cross-track correction acting only outside the
+  no-correction zone ``|CTE| <= max_acceptable_cte_m``;
+* **done**: after the last waypoint (unless ``loop``), holding the last leg's line.
+
+Waypoint reached: inside the proximity circle, or, outside a planned turn, past its
+"finish line" (the normal to the leg through it, ``along-track >= leg length``). The second
+test keeps a waypoint that the aircraft cannot enter from being circled: with a 20 m circle
+and a turn radius near 40 m, a pure pursuit of a waypoint close abeam orbits it forever.
+
+A leg shorter than a turn diameter (``2 V / turn_rate_limit``, 77 m) cannot be flown as a
+line: when it becomes active the guidance plans the turn straight onto the line of the leg
+after it, and reaches the short leg's end on the way (inside its circle, or once flying
+along the next line past its start). The paddy field's 20 m cross legs are such legs.
+
+Commanded course on the line of a leg of course ``chi_leg``:
+
+    chi_c = chi_leg - chi_inf (2 / pi) atan(k' CTE)   if |CTE| > max_acceptable_cte_m,
+    chi_c = chi_leg                                     otherwise,
+
+``k' = k pi / (2 chi_inf)`` so that the slope at small errors is the gain ``k``
+(``cte_gain_radpm``), and ``chi_inf = max_intercept_deg < 90 deg`` (the vector field of
+Nelson et al., IEEE T-RO 2007, with the paper's dead zone). Since ``|chi_c - chi_leg| <
+90 deg``, the along-track distance grows at ``V cos(chi_inf)`` or more once the aircraft
+flies the commanded course, so every waypoint is reached, in order, without circling. The
+correction switches off at the zone's edge with the aircraft still heading in, so the CTE
+settles inside the zone rather than on its edge.
+
+Heading from course (wind triangle, ``wind_correction``): with ``w`` the wind estimate
+(ground velocity minus air velocity, filtered) and ``w_x`` its component to the right of
+``chi_c``, ``psi_c = chi_c - asin(w_x / V)``. The smoother then makes ``psi_c`` feasible.
+
+Cost: an update is a few microseconds; planning a turn, once per waypoint, a few
+milliseconds (it predicts candidate turns with the smoother).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+from itertools import pairwise
+
+from guidance.angles import wrap_pi
+from guidance.cross_track import Leg
+from guidance.settings import LEG_TOLERANCE_M, GuidanceSettings
+from guidance.smoother import ReferenceSmoother
+from guidance.turns import TurnExecution, TurnModel, TurnPlan, plan_turn
+
+__all__ = ["GuidanceReference", "NavState", "Phase", "ReachEvent", "WaypointGuidance"]
+
+
+class Phase(IntEnum):
+    """Guidance phase; the integer is the code written to flight logs."""
+
+    APPROACH = 0
+    TURN = 1
+    STRAIGHT = 2
+    DONE = 3
+
+    @property
+    def label(self) -> str:
+        """Lower-case name, e.g. ``"straight"``."""
+        return self.name.lower()
+
+
+@dataclass(frozen=True, slots=True)
+class NavState:
+    """The navigation state the guidance reads, in the local frame about home.
+
+    Attributes
+    ----------
+    north_m, east_m : float
+        Position, m.
+    altitude_m : float
+        Height above home, m.
+    v_north_mps, v_east_mps : float
+        Ground velocity, m/s.
+    heading_rad : float
+        Heading (yaw) angle, rad clockwise from north.
+    airspeed_mps : float or None
+        True airspeed, m/s, for the wind estimate; the airspeed reference when None.
+    """
+
+    north_m: float
+    east_m: float
+    altitude_m: float
+    v_north_mps: float
+    v_east_mps: float
+    heading_rad: float
+    airspeed_mps: float | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class GuidanceReference:
+    """What the guidance gives every period.
+
+    Attributes
+    ----------
+    u_ref_mps : float
+        Airspeed reference, m/s.
+    h_ref_m : float
+        Altitude reference above home, m.
+    psi_ref_rad : float
+        Heading reference, rad in ``[-pi, pi)``.
+    turn_rate_ref_radps : float
+        Turn rate of the heading reference, rad/s (the heading loop's bank feedforward).
+    leg : int
+        The leg whose line is flown, ``i`` from waypoint ``i`` to ``i + 1`` (to 0 for the
+        closing leg of a loop); -1 on the approach. Usually the leg ending at ``target``;
+        while ``target`` ends a leg shorter than a turn diameter, the leg after it.
+    target : int
+        Index of the waypoint flown to (the last one once the mission is done).
+    cross_track_m : float
+        Signed cross-track error from the line of ``leg``, m, positive right of it.
+    phase : Phase
+        Guidance phase.
+    """
+
+    u_ref_mps: float
+    h_ref_m: float
+    psi_ref_rad: float
+    turn_rate_ref_radps: float
+    leg: int
+    target: int
+    cross_track_m: float
+    phase: Phase
+
+    @property
+    def done(self) -> bool:
+        """The mission is over (last waypoint reached, no loop)."""
+        return self.phase is Phase.DONE
+
+
+@dataclass(frozen=True, slots=True)
+class ReachEvent:
+    """A waypoint reached.
+
+    Attributes
+    ----------
+    waypoint : int
+        Its index.
+    lap : int
+        0 for the first pass; counts passes through the mission when looping.
+    time_s : float
+        Guidance time when it was reached (updates times the period), s.
+    distance_m : float
+        Distance from the aircraft to the waypoint then, m.
+    passed : bool
+        True when reached by crossing the finish line outside the proximity circle.
+    """
+
+    waypoint: int
+    lap: int
+    time_s: float
+    distance_m: float
+    passed: bool
+
+
+def _points_of(mission) -> list[tuple[float, float, float]]:
+    """``(north, east, altitude)`` of each waypoint of a mission or a sequence of points."""
+    waypoints = getattr(mission, "waypoints", mission)
+    points = []
+    for point in waypoints:
+        if hasattr(point, "north_m"):
+            points.append((float(point.north_m), float(point.east_m), float(point.altitude_m)))
+        else:
+            north, east, altitude = point
+            points.append((float(north), float(east), float(altitude)))
+    return points
+
+
+class WaypointGuidance:
+    """The paper's waypoint guidance over a mission in the local frame.
+
+    Parameters
+    ----------
+    mission : Mission or sequence of (north_m, east_m, altitude_m)
+        The waypoints; a :class:`guidance.mission_files.Mission` or its points.
+    settings : GuidanceSettings, optional
+        Parameters; the defaults when omitted.
+    loop : bool, optional
+        After the last waypoint, fly back to the first and repeat (persistent monitoring).
+
+    Raises
+    ------
+    ValueError
+        Fewer than two waypoints, or a leg shorter than the proximity radius (including the
+        closing leg when looping).
+    """
+
+    def __init__(self, mission, settings: GuidanceSettings | None = None, *,
+                 loop: bool = False) -> None:
+        self.settings = settings = settings if settings is not None else GuidanceSettings()
+        points = _points_of(mission)
+        if len(points) < 2:
+            raise ValueError(f"a mission needs at least 2 waypoints, got {len(points)}")
+        pairs = list(pairwise(range(len(points))))
+        if loop:
+            pairs.append((len(points) - 1, 0))
+        legs = []
+        for i, j in pairs:
+            length = math.hypot(points[j][0] - points[i][0], points[j][1] - points[i][1])
+            if length < settings.proximity_radius_m - LEG_TOLERANCE_M:
+                raise ValueError(
+                    f"leg from waypoint {i} to waypoint {j} is {length:.1f} m, shorter than "
+                    f"the {settings.proximity_radius_m} m proximity radius")
+            legs.append(Leg(points[i][0], points[i][1], points[j][0], points[j][1]))
+        self.points = tuple(points)
+        self.loop = loop
+        #: legs[i] runs from waypoint i to waypoint i + 1 (to 0 for the closing leg)
+        self.legs = tuple(legs)
+        self._smoother = ReferenceSmoother(settings)
+        # constants of the update, cached as floats
+        self._dt = settings.guidance_period_s
+        self._radius = settings.proximity_radius_m
+        self._zone = settings.max_acceptable_cte_m
+        self._chi_inf = math.radians(settings.max_intercept_deg)
+        self._k_atan = settings.cte_gain_radpm * math.pi / (2.0 * self._chi_inf)
+        self._exit_tol = math.radians(settings.turn_exit_tolerance_deg)
+        self._wind_alpha = self._dt / (settings.wind_filter_time_constant_s + self._dt)
+        self._turn_radius = settings.turn_radius_m
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the flight: the next update starts a new approach."""
+        self._started = False
+        self._steps = 0
+        self._target = 0
+        self._leg_index = -1
+        self._leg: Leg | None = None
+        self._track: Leg | None = None  # the line flown: the leg, or the next after a short one
+        self._track_index = -1
+        self._short = False
+        self._turn: TurnExecution | None = None
+        self._lap = 0
+        self._phase = Phase.APPROACH
+        self._wind_north = self._wind_east = 0.0
+        self.reach_events: list[ReachEvent] = []
+
+    @property
+    def phase(self) -> Phase:
+        """Current phase."""
+        return self._phase
+
+    @property
+    def done(self) -> bool:
+        """True once the last waypoint has been reached (never when looping)."""
+        return self._phase is Phase.DONE
+
+    @property
+    def wind_estimate_mps(self) -> tuple[float, float]:
+        """Filtered wind estimate ``(north, east)``, m/s (zero without wind correction)."""
+        return self._wind_north, self._wind_east
+
+    @property
+    def turn_plan(self) -> TurnPlan | None:
+        """The planned turn being flown, if any."""
+        return self._turn.plan if self._turn is not None else None
+
+    def _start(self, nav) -> None:
+        self._started = True
+        self._smoother.reset(self.settings.airspeed_mps, nav.altitude_m, nav.heading_rad)
+        first = self.points[0]
+        if math.hypot(first[0] - nav.north_m, first[1] - nav.east_m) > self._radius:
+            self._leg = self._track = Leg(nav.north_m, nav.east_m, first[0], first[1])
+        else:  # engaged inside the first circle: the first waypoint is reached at once
+            self._reach(nav.north_m, nav.east_m, nav.heading_rad, passed=False)
+
+    def _next_leg(self, index: int) -> int | None:
+        """Index of the leg after leg ``index``, None at the end of an open mission."""
+        if index + 1 < len(self.legs):
+            return index + 1
+        return 0 if self.loop else None
+
+    def _reach(self, north: float, east: float, heading: float, *, passed: bool) -> None:
+        """Record the target as reached, make the next leg active and plan the turn."""
+        target = self._target
+        point = self.points[target]
+        self.reach_events.append(ReachEvent(
+            target, self._lap, self._steps * self._dt,
+            math.hypot(point[0] - north, point[1] - east), passed))
+        count = len(self.points)
+        if target + 1 < count:
+            self._leg_index, self._target = target, target + 1
+        elif self.loop:
+            self._leg_index, self._target = count - 1, 0
+        else:  # mission end: keep the last leg's line
+            self._phase = Phase.DONE
+            self._turn, self._short = None, False
+            self._track, self._track_index = self._leg, self._leg_index
+            return
+        if self._target == 0:
+            self._lap += 1
+        self._leg = self.legs[self._leg_index]
+        previous_track = self._track_index
+        following = self._next_leg(self._leg_index)
+        # a leg shorter than a turn diameter cannot be flown as a line: turn straight onto
+        # the next leg's line, and take this leg's end on the way
+        self._short = (following is not None
+                       and self._leg.length_m < 2.0 * self._turn_radius)
+        self._track_index = following if self._short else self._leg_index
+        self._track = self.legs[self._track_index]
+        if self._track_index == previous_track:
+            return  # already on (or turning onto) this line: a short leg's end was reached
+        self._phase = Phase.TURN
+        smoother = self._smoother
+        model = TurnModel(smoother.turn_rate_limit_radps,
+                          smoother.turn_acceleration_limit_radps2, smoother.dt_s,
+                          smoother.airspeed_mps, self._wind_north, self._wind_east,
+                          self.settings.heading_lag_s)
+        plan = plan_turn(north, east, smoother.heading_rad, smoother.turn_rate_radps,
+                         self._track, model, 0.5 * self._zone,
+                         self._track.length_m - self._radius, heading)
+        self._turn = TurnExecution(plan, smoother.heading_rad) if plan is not None else None
+
+    def update(self, nav) -> GuidanceReference:
+        """One guidance period.
+
+        Parameters
+        ----------
+        nav : NavState
+            Or any object with its attributes (``airspeed_mps`` may be missing).
+
+        Returns
+        -------
+        GuidanceReference
+        """
+        north, east = nav.north_m, nav.east_m
+        v_north, v_east, heading = nav.v_north_mps, nav.v_east_mps, nav.heading_rad
+        ground_speed = math.hypot(v_north, v_east)
+        # ground course; the heading when too slow for a meaningful one
+        flown = math.atan2(v_east, v_north) if ground_speed > 1.0 else heading
+        if not self._started:
+            self._start(nav)
+        smoother = self._smoother
+        speed = getattr(nav, "airspeed_mps", None) or smoother.airspeed_mps
+        if self.settings.wind_correction:
+            alpha = self._wind_alpha
+            self._wind_north += alpha * (v_north - speed * math.cos(heading) - self._wind_north)
+            self._wind_east += alpha * (v_east - speed * math.sin(heading) - self._wind_east)
+
+        if self._phase is not Phase.DONE:
+            end = self.points[self._target]
+            inside = math.hypot(end[0] - north, end[1] - east) <= self._radius
+            if self._turn is not None:  # a planned turn is finite: only the circle counts
+                past = False
+            elif self._short:  # past the start of the next leg's line, flying along it
+                track = self._track
+                past = (track.along_track_m(north, east) >= 0.0
+                        and math.cos(flown - track.course_rad) > 0.0)
+            else:
+                past = self._leg.along_track_m(north, east) >= self._leg.length_m
+            if inside or past:
+                self._reach(north, east, heading, passed=not inside)
+
+        track = self._track
+        cte = track.cross_track_m(north, east)
+        course = track.course_rad
+        if cte > self._zone or cte < -self._zone:
+            course -= self._chi_inf * (2.0 / math.pi) * math.atan(self._k_atan * cte)
+        to_go = None
+        if self._turn is not None:
+            to_go = self._turn.to_go(smoother.heading_rad)
+            if to_go is None:  # the planned turn is over
+                self._turn = None
+                self._phase = Phase.STRAIGHT
+        elif self._phase is Phase.TURN and abs(wrap_pi(course - flown)) < self._exit_tol:
+            self._phase = Phase.STRAIGHT
+        heading_cmd = course
+        wind_n, wind_e = self._wind_north, self._wind_east
+        if wind_n or wind_e:
+            ratio = (wind_e * math.cos(course) - wind_n * math.sin(course)) / speed
+            heading_cmd -= math.asin(max(-0.9, min(0.9, ratio)))
+        smoother.step(self.settings.airspeed_mps, self.points[self._target][2], heading_cmd,
+                      to_go)
+        self._steps += 1
+        return GuidanceReference(smoother.airspeed_mps, smoother.altitude_m,
+                                 smoother.heading_rad, smoother.turn_rate_radps,
+                                 self._track_index, self._target, cte, self._phase)
