@@ -152,6 +152,16 @@ def trajectory_3d(logs: dict, settings: CampaignSettings, path: Path) -> None:
     ax.set_zlabel("h [m]")
     all_h = np.concatenate([log["h_m"] for log in logs.values()])
     ax.set_zlim(min(all_h.min(), h0 - 5), max(all_h.max(), h0 + 5))
+    # horizontal axes to scale with each other; height exaggerated to a third of the width
+    spans = []
+    for planned, column, setter in ((east, "east_m", ax.set_xlim), (north, "north_m",
+                                                                     ax.set_ylim)):
+        values = np.concatenate([planned] + [log[column] for log in logs.values()])
+        span = max(float(np.ptp(values)), 50.0) * 1.05
+        centre = 0.5 * (float(values.min()) + float(values.max()))
+        setter(centre - span / 2, centre + span / 2)
+        spans.append(span)
+    ax.set_box_aspect((spans[0], spans[1], 0.35 * max(spans)))
     ax.set_title(f"{settings.scenario}: LQMPC (black) and SMPC (red) 3D trajectories")
     ax.legend()
     fig.tight_layout()

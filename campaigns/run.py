@@ -194,6 +194,10 @@ def main(argv: list[str] | None = None) -> int:
                      if args.mavlink is not None else None)
         result = run_campaign(settings, out, workers=args.workers, dask_client=client,
                               fault=fault, telemetry=telemetry)
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted; the runs on disk are kept: rerun with --out {out} "
+              "to resume", file=sys.stderr)
+        return 130
     finally:
         if client is not None:
             client.close()
