@@ -45,6 +45,8 @@ class ClosedLoopResult:
     violation_ci : ndarray (n, 2)
         99 % Clopper-Pearson interval of each rate.
     solve_times_s : ndarray
+    dx_history : ndarray (steps, n)
+        The deviation at which each QP was solved (a replayable QP sequence).
     """
 
     steps: int
@@ -53,6 +55,7 @@ class ClosedLoopResult:
     violation_rate: np.ndarray
     violation_ci: np.ndarray
     solve_times_s: np.ndarray
+    dx_history: np.ndarray
 
     def report(self, states: tuple, epsilon: float) -> str:
         lines = [f"steps {self.steps}, infeasible QPs {self.infeasible_steps}"]
@@ -65,12 +68,13 @@ class ClosedLoopResult:
 
 def simulate_loop(loop, steps: int, rng: np.random.Generator, noise: np.ndarray,
                   dx0: np.ndarray | None = None, q_per_step: bool = True,
-                  backend: str = "daqp", fraction_g: int | None = None) -> ClosedLoopResult:
+                  backend: str = "daqp", fraction_g: int | None = None,
+                  soft_fallback: bool = False) -> ClosedLoopResult:
     """Run the loop's controller on its uncertain linear model; see the module docstring.
 
     ``noise`` is the half-width of the uniform w (the design's ``info["noise_halfwidth_used"]``).
     """
-    ctl = LoopController(loop, backend, soft_fallback=False)
+    ctl = LoopController(loop, backend, soft_fallback=soft_fallback)
     n = loop.n
     G = loop.A_grid.shape[0]
     g = fraction_g or int(round(G ** (1.0 / 3.0)))
@@ -81,8 +85,10 @@ def simulate_loop(loop, steps: int, rng: np.random.Generator, noise: np.ndarray,
     viol = np.zeros(n, dtype=int)
     infeasible = 0
     times = np.zeros(steps)
+    hist = np.zeros((steps, n))
     s = rng.uniform(-1.0, 1.0, 3)
     for k in range(steps):
+        hist[k] = dx
         u, rec = ctl.step(r + dx, r)
         infeasible += int(rec.fallback)
         times[k] = rec.solve_time_s
@@ -97,4 +103,5 @@ def simulate_loop(loop, steps: int, rng: np.random.Generator, noise: np.ndarray,
     rate = viol / steps
     ci = np.array([clopper_pearson(int(v), steps) for v in viol])
     return ClosedLoopResult(steps=steps, infeasible_steps=infeasible, violations=viol,
-                            violation_rate=rate, violation_ci=ci, solve_times_s=times)
+                            violation_rate=rate, violation_ci=ci, solve_times_s=times,
+                            dx_history=hist)
