@@ -82,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
         tmp = Path(tmp)
         for short in chosen:
             plan = write_short_mission(short, root / "missions")
-            flown = []
+            flown, ok = [], True
             for attempt in ("a", "b"):
                 out = tmp / f"{short.name}-{attempt}"
                 code = fly_campaign(short_mission_argv(short, plan), out,
@@ -91,9 +91,9 @@ def main(argv: list[str] | None = None) -> int:
                 if code != 0:
                     print(f"{PROG}: {short.name}: campaign exited {code}; reference kept",
                           file=sys.stderr)
-                    status = 1
+                    status, ok = 1, False
                     break
-            if len(flown) < 2 or status:
+            if not ok:
                 continue
             comparison = compare_paths(flown[0], flown[1], zero)
             if not comparison.passed:
