@@ -83,8 +83,9 @@ def pair_figure(comparison: Comparison, pair: PairComparison, path: Path) -> Pat
     ax.set_ylabel("horizontal deviation (m)")
     ax.set_title("deviation of REF's samples from NEW")
     ax.legend(loc="best", fontsize=8)
+    names = [m.name for m in pair.failures]
     status = "within tolerance" if pair.passed else "OUT OF TOLERANCE: " + ", ".join(
-        m.name for m in pair.failures)
+        names[:4]) + (f" and {len(names) - 4} more" if len(names) > 4 else "")
     fig.suptitle(f"run {pair.index} (seed {pair.seed}): {status}", fontsize=11,
                  color="black" if pair.passed else "tab:red")
     fig.tight_layout()

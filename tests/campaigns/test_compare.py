@@ -452,3 +452,42 @@ def test_tolerance_fields_are_the_table_metrics(campaign):
     comparison = compare_paths(campaign, campaign)
     names = {m.name for m in comparison.pairs[0].metrics} - {"status"}
     assert names == {f.name for f in fields(Tolerances)}
+
+
+# ---------------------------------------------------------------------------- references
+
+def test_committed_references_are_small_complete_and_pass_against_themselves(capsys):
+    from campaigns.compare_references import (REFERENCE_COLUMNS, REFERENCE_DIR,
+                                              REFERENCE_RUNS, REFERENCE_SEED,
+                                              SHORT_MISSIONS, reference_folders,
+                                              settings_for_checkout)
+
+    refs = reference_folders(REFERENCE_DIR)
+    assert [r.name for r in refs] == sorted(s.name for s in SHORT_MISSIONS)
+    size = sum(p.stat().st_size for p in REFERENCE_DIR.rglob("*") if p.is_file())
+    assert size < 1_000_000, f"references are {size} bytes"
+    for ref in refs:
+        settings = settings_for_checkout(ref)
+        assert Path(settings.mission_path).is_file()
+        assert settings.runs == REFERENCE_RUNS and settings.seed == REFERENCE_SEED
+        summary = json.loads((ref / "summary.json").read_text())
+        assert [r["seed"] for r in summary["runs"]] == [s.seed for s in draw_runs(settings)]
+        assert all(r["status"] == COMPLETED for r in summary["runs"]), ref.name
+        for index in range(settings.runs):
+            log = read_log(run_paths(ref, index)[0])
+            assert log.columns == REFERENCE_COLUMNS and len(log) > 100
+            assert log["time_s"][-1] == pytest.approx(summary["runs"][index]["sim_time_s"])
+        code, out, err = run_cli(capsys, ref, ref)
+        assert code == 0, (ref.name, err)
+        assert f"planned path: {REFERENCE_DIR / 'missions'}" in out  # found in this checkout
+
+
+def test_ci_script_bad_input_exits_2(tmp_path):
+    script = REPO / "scripts" / "ci_flight_regression.py"
+    for argv, word in [(["--references", str(tmp_path)], "no reference campaigns"),
+                       (["--only", "nowhere"], "nowhere"),
+                       (["--workers", "0"], "--workers")]:
+        result = subprocess.run([sys.executable, str(script), *argv], capture_output=True,
+                                text=True, cwd=REPO, timeout=120)
+        assert result.returncode == 2, result
+        assert result.stderr.count("\n") == 1 and word in result.stderr, result.stderr
