@@ -116,15 +116,16 @@ _STATS_FIELDS = ("sim_time_s", "wall_time_s", "real_time_factor", "compute_per_s
 def _stats(values: list) -> dict:
     arr = np.array([v for v in values if v is not None], dtype=float)
     if arr.size == 0:
-        return {"mean": None, "min": None, "max": None}
-    return {"mean": float(np.mean(arr)), "min": float(np.min(arr)), "max": float(np.max(arr))}
+        return {"mean": None, "median": None, "min": None, "max": None}
+    return {"mean": float(np.mean(arr)), "median": float(np.median(arr)),
+            "min": float(np.min(arr)), "max": float(np.max(arr))}
 
 
 def summarize(out_dir: str | Path, settings: CampaignSettings) -> dict:
     """The campaign summary, derived from the run records in ``out_dir/runs``.
 
     ``aggregate`` summarizes the completed runs: count of completed and failed runs, and
-    mean / min / max of each scalar metric; ``violation_fraction`` pools the samples of all
+    mean / median / min / max of each scalar metric; ``violation_fraction`` pools the samples of all
     completed runs (share of all their samples outside each bound), and
     ``violation_fraction_max`` is the worst run's share.
     """
