@@ -96,6 +96,9 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
         "real_time_factor": sim / sil_wall,
         "autopilot_s": compute,
         "autopilot_share_of_wall": compute / sil_wall,
+        # plant + battery + guidance + heading loop + log: the loop without its QPs
+        "loop_without_autopilot_s": sil_wall - compute,
+        "loop_without_autopilot_over_bare": (sil_wall - compute) / bare,
         "bare_jsbsim_wall_s": bare,
         "bare_jsbsim_steps_per_s": steps / bare,
         "sil_over_bare": sil_wall / bare,
