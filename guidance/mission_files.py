@@ -197,7 +197,8 @@ def _build(source: str, home: tuple[float, float, float], count_item: str,
             if leg < min_leg_m - LEG_TOLERANCE_M:
                 raise MissionFileError(
                     source, item, f"leg from {previous.item} is {leg:.1f} m, shorter than the "
-                    f"{min_leg_m:g} m proximity radius (the turn geometry needs at least that)")
+                    f"{min_leg_m:g} m proximity radius (it would start inside the circle of "
+                    "the waypoint it ends at)")
         waypoints.append(Waypoint(item, lat, lon, altitude, north, east))
     return Mission(source, home[0], home[1], home[2], tuple(waypoints), cruise_speed_mps,
                    tuple(ignored))

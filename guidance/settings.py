@@ -61,7 +61,9 @@ class GuidanceSettings:
     heading_lag_s : float
         Time constant with which the aircraft's heading follows the heading reference (the
         heading loop and the roll response together), s: the turn planner's model of the
-        aircraft. 0 plans as if the aircraft flew the reference exactly.
+        aircraft; 0 plans as if the aircraft flew the reference exactly. The default fits
+        the kinematic aircraft of :mod:`guidance.kinematic` (roll lag 0.3 s) under the
+        default heading loop: planned turns then land within about 1 m of the line.
     airspeed_rate_limit_mps2 : float
         Rate limit of the airspeed reference, m/s^2.
     climb_rate_limit_mps : float
@@ -96,7 +98,7 @@ class GuidanceSettings:
     max_intercept_deg: float = 45.0
     turn_rate_limit_dps: float = 20.0
     turn_exit_tolerance_deg: float = 10.0
-    heading_lag_s: float = 0.0
+    heading_lag_s: float = 0.45
     airspeed_rate_limit_mps2: float = 0.5
     climb_rate_limit_mps: float = 2.0
     wind_correction: bool = True

@@ -31,25 +31,32 @@ on the predicted cross-track error at the end of the turn:
 
 The plan is a list of heading sweeps ``(direction, angle)`` that
 :class:`TurnExecution` feeds to the smoother as forced-direction turns, so the flown
-reference is the predicted one. A prediction costs a few hundred tracker steps; plans are
-made only when a waypoint is reached.
+reference is the predicted one. The aircraft is not quite on the reference (it lags it
+while the bank builds up, ``heading_lag_s`` in the model): 30 deg before the end of the
+first of two turns the plan is solved again from the state then (:func:`revise_turn`,
+same shape, only the rest of the first turn changes), which takes out the error of the
+roll-in. A prediction costs a few hundred tracker steps; plans are made only when a
+waypoint is reached, and revised once.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import pairwise
 
 from guidance.angles import wrap_pi
 from guidance.cross_track import Leg
 from guidance.smoother import track_heading
 
-__all__ = ["TurnExecution", "TurnModel", "TurnPlan", "plan_turn", "predict_turn"]
+__all__ = ["TurnExecution", "TurnModel", "TurnPlan", "plan_turn", "predict_turn", "revise_turn"]
 
 _TWO_PI = 2.0 * math.pi
 #: A sweep counts as done within this angle of its end, rad (the tracker's linear zone
 #: then finishes it).
 DONE_RAD = math.radians(1.0)
+#: A two-turn plan is planned again this far before the end of its first turn, rad.
+REVISE_RAD = math.radians(30.0)
 _SCAN_POINTS = 8
 _S_STEP_RAD = math.radians(45.0)
 _ROOT_ITERATIONS = 8
@@ -266,16 +273,83 @@ def plan_turn(north_m: float, east_m: float, heading_rad: float, rate_radps: flo
     return TurnPlan(single, y_single, cost_single)
 
 
+def revise_turn(north_m: float, east_m: float, heading_rad: float, rate_radps: float,
+                leg: Leg, model: TurnModel, tolerance_m: float, direction: int,
+                remaining_rad: float,
+                aircraft_heading_rad: float | None = None) -> TurnPlan | None:
+    """Re-solve the first turn of a two-turn plan in flight, from the state now.
+
+    The plan keeps its shape, ``direction`` (the first turn's) then back to the leg's
+    heading; only how much of the first turn is left changes, searched within 40 deg of
+    ``remaining_rad``. None when no such turn lands on the line (the plan in hand stays).
+    """
+    target = _leg_heading(leg, model)
+
+    def predict(beta: float):
+        gamma = (direction * (heading_rad + direction * beta - target)) % _TWO_PI
+        sweeps = ((direction, beta), (-direction, gamma))
+        n, e, duration = predict_turn(north_m, east_m, heading_rad, rate_radps, sweeps, model,
+                                      aircraft_heading_rad)
+        along = leg.along_track_m(n, e)
+        return sweeps, leg.cross_track_m(n, e), duration - along / model.airspeed_mps, gamma
+
+    betas = [remaining_rad + math.radians(d) for d in range(-40, 41, 10)]
+    points = [predict(beta) for beta in betas if beta > DONE_RAD]
+    best = None
+    for (s_a, y_a, _, g_a), (s_b, y_b, _, g_b) in pairwise(points):
+        if y_a * y_b > 0 or g_b < g_a:  # no sign change, or the return sweep wrapped
+            continue
+        low, high = s_a[0][1], s_b[0][1]
+        for _ in range(_ROOT_ITERATIONS):
+            beta = (low * y_b - high * y_a) / (y_b - y_a)
+            sweeps, y, cost, _ = predict(beta)
+            if abs(y) <= tolerance_m:
+                if best is None or abs(beta - remaining_rad) < abs(best[0] - remaining_rad):
+                    best = (beta, TurnPlan(sweeps, y, cost))
+                break
+            if y * y_b > 0:
+                high, y_b = beta, y
+            else:
+                low, y_a = beta, y
+    return None if best is None else best[1]
+
+
 class TurnExecution:
-    """Feeds a plan's sweeps to the smoother, one forced-direction turn after the other."""
+    """Feeds a plan's sweeps to the smoother, one forced-direction turn after the other.
 
-    __slots__ = ("plan", "_index", "_swept", "_last")
+    Parameters
+    ----------
+    plan : TurnPlan
+        The plan.
+    heading_rad : float
+        The smoother's heading now.
+    revised : bool, optional
+        The plan is already a revision (see :attr:`due_for_revision`).
+    """
 
-    def __init__(self, plan: TurnPlan, heading_rad: float) -> None:
+    __slots__ = ("plan", "revised", "_index", "_swept", "_last")
+
+    def __init__(self, plan: TurnPlan, heading_rad: float, revised: bool = False) -> None:
         self.plan = plan
+        self.revised = revised
         self._index = 0
         self._swept = 0.0
         self._last = heading_rad
+
+    @property
+    def due_for_revision(self) -> bool:
+        """A two-turn plan not yet revised, near the end of its first turn: the aircraft's
+        lag behind the reference during the roll-in has moved it off the prediction, and a
+        new plan from here corrects where the second turn starts."""
+        if self.revised or len(self.plan.sweeps) < 2 or self._index != 0:
+            return False
+        return self.plan.sweeps[0][1] - self._swept < REVISE_RAD
+
+    @property
+    def first_turn_left(self) -> tuple[int, float]:
+        """Direction and angle still to turn in the first sweep."""
+        direction, angle = self.plan.sweeps[0]
+        return direction, angle - self._swept
 
     def to_go(self, heading_rad: float) -> float | None:
         """Signed angle the reference still has to turn (for the smoother), or None when

@@ -56,7 +56,7 @@ from guidance.angles import wrap_pi
 from guidance.cross_track import Leg
 from guidance.settings import LEG_TOLERANCE_M, GuidanceSettings
 from guidance.smoother import ReferenceSmoother
-from guidance.turns import TurnExecution, TurnModel, TurnPlan, plan_turn
+from guidance.turns import TurnExecution, TurnModel, TurnPlan, plan_turn, revise_turn
 
 __all__ = ["GuidanceReference", "NavState", "Phase", "ReachEvent", "WaypointGuidance"]
 
@@ -315,15 +315,33 @@ class WaypointGuidance:
         if self._track_index == previous_track:
             return  # already on (or turning onto) this line: a short leg's end was reached
         self._phase = Phase.TURN
+        self._plan_turn(north, east, heading)
+
+    def _turn_model(self) -> TurnModel:
         smoother = self._smoother
-        model = TurnModel(smoother.turn_rate_limit_radps,
-                          smoother.turn_acceleration_limit_radps2, smoother.dt_s,
-                          smoother.airspeed_mps, self._wind_north, self._wind_east,
-                          self.settings.heading_lag_s)
+        return TurnModel(smoother.turn_rate_limit_radps, smoother.turn_acceleration_limit_radps2,
+                         smoother.dt_s, smoother.airspeed_mps, self._wind_north,
+                         self._wind_east, self.settings.heading_lag_s)
+
+    def _plan_turn(self, north: float, east: float, heading: float) -> None:
+        """Plan the turn onto the tracked line from the smoother's state now."""
+        smoother = self._smoother
         plan = plan_turn(north, east, smoother.heading_rad, smoother.turn_rate_radps,
-                         self._track, model, 0.5 * self._zone,
+                         self._track, self._turn_model(), 0.5 * self._zone,
                          self._track.length_m - self._radius, heading)
         self._turn = TurnExecution(plan, smoother.heading_rad) if plan is not None else None
+
+    def _revise_turn(self, north: float, east: float, heading: float) -> None:
+        """Re-solve the first turn of the plan being flown from the state now."""
+        smoother = self._smoother
+        direction, left = self._turn.first_turn_left
+        plan = revise_turn(north, east, smoother.heading_rad, smoother.turn_rate_radps,
+                           self._track, self._turn_model(), 0.5 * self._zone, direction, left,
+                           heading)
+        if plan is None:
+            self._turn.revised = True  # keep the plan in hand
+        else:
+            self._turn = TurnExecution(plan, smoother.heading_rad, revised=True)
 
     def update(self, nav) -> GuidanceReference:
         """One guidance period.
@@ -371,6 +389,8 @@ class WaypointGuidance:
         if cte > self._zone or cte < -self._zone:
             course -= self._chi_inf * (2.0 / math.pi) * math.atan(self._k_atan * cte)
         to_go = None
+        if self._turn is not None and self._turn.due_for_revision:
+            self._revise_turn(north, east, heading)
         if self._turn is not None:
             to_go = self._turn.to_go(smoother.heading_rad)
             if to_go is None:  # the planned turn is over

@@ -1,0 +1,100 @@
+"""Turn planning: predictions land on the line, the executed turn is the predicted one, and
+the right shape is picked (plain turn, "S", the paddy field's bulb)."""
+
+import math
+
+import pytest
+
+from guidance.angles import wrap_pi
+from guidance.cross_track import Leg
+from guidance.settings import GuidanceSettings
+from guidance.smoother import ReferenceSmoother
+from guidance.turns import TurnExecution, TurnModel, plan_turn, predict_turn
+
+SETTINGS = GuidanceSettings()
+SMOOTHER = ReferenceSmoother(SETTINGS)
+MODEL = TurnModel(SMOOTHER.turn_rate_limit_radps, SMOOTHER.turn_acceleration_limit_radps2,
+                  0.1, 13.5)
+
+
+def fly_plan(plan, north, east, heading, model=MODEL):
+    """Execute a plan with the smoother, the aircraft exactly on the reference (the planner's
+    model): returns the end position."""
+    smoother = ReferenceSmoother(SETTINGS)
+    smoother.reset(13.5, 100.0, heading)
+    execution = TurnExecution(plan, smoother.heading_rad)
+    flown = heading
+    while (to_go := execution.to_go(smoother.heading_rad)) is not None:
+        smoother.step(13.5, 100.0, 0.0, to_go)
+        # the next period flown with the new reference, turning at its rate
+        end = smoother.heading_rad + smoother.turn_rate_radps * 0.1
+        mid = flown + 0.5 * wrap_pi(end - flown)
+        north += (13.5 * math.cos(mid) + model.wind_north_mps) * 0.1
+        east += (13.5 * math.sin(mid) + model.wind_east_mps) * 0.1
+        flown = end
+    return north, east
+
+
+CORNERS = [
+    # (name, aircraft north, east, heading; leg) - the aircraft 20 m before the corner
+    ("90 deg left", 0.0, -20.0, math.pi / 2, Leg(0.0, 0.0, 400.0, 0.0)),
+    ("45 deg right", -14.14, -14.14, math.pi / 4, Leg(0.0, 0.0, 0.0, 400.0)),
+    ("135 deg left", 20.0, 0.0, math.pi, Leg(0.0, 0.0, 150.0, 150.0)),
+    ("paddy reversal", -80.0, 91.0, math.pi / 2, Leg(-60.0, 110.0, -60.0, 0.0)),
+]
+
+
+@pytest.mark.parametrize("name, north, east, heading, leg", CORNERS, ids=[c[0] for c in CORNERS])
+def test_plans_land_on_the_line_as_executed(name, north, east, heading, leg):
+    plan = plan_turn(north, east, heading, 0.0, leg, MODEL, 1.0, leg.length_m - 20.0)
+    assert abs(plan.end_cross_track_m) <= 1.0
+    end = fly_plan(plan, north, east, heading)
+    assert leg.cross_track_m(*end) == pytest.approx(plan.end_cross_track_m, abs=1e-6)
+    predicted = predict_turn(north, east, heading, 0.0, plan.sweeps, MODEL)[:2]
+    assert end == pytest.approx(predicted, abs=1e-9)
+    assert leg.along_track_m(*end) <= leg.length_m - 20.0
+
+
+def test_the_paddy_reversal_is_a_bulb():
+    """Lines 20 m apart: first away from the next line (right, for a line to the left),
+    about 55 deg, then back toward it through about 235 deg; it lands behind the line's
+    start, so the whole line is flown."""
+    north, east, heading, leg = CORNERS[3][1:]
+    plan = plan_turn(north, east, heading, 0.0, leg, MODEL, 1.0, leg.length_m - 20.0)
+    (s1, beta), (s2, gamma) = plan.sweeps
+    assert (s1, s2) == (1, -1)
+    assert 40 < math.degrees(beta) < 75 and 220 < math.degrees(gamma) < 255
+    assert math.degrees(gamma - beta) == pytest.approx(180.0, abs=1.0)
+    assert leg.along_track_m(*fly_plan(plan, north, east, heading)) < 0.0
+
+
+def test_an_ordinary_corner_is_an_s():
+    north, east, heading, leg = CORNERS[0][1:]
+    plan = plan_turn(north, east, heading, 0.0, leg, MODEL, 1.0, leg.length_m - 20.0)
+    (s1, beta), (s2, gamma) = plan.sweeps
+    assert s1 == -1 and s2 == 1  # past the new course to the left, then back
+    assert beta > math.pi / 2 and beta - gamma == pytest.approx(math.pi / 2, abs=0.02)
+
+
+def test_a_turn_that_ends_short_of_the_line_is_a_single_turn():
+    """The line 200 m to the right: turning onto its course ends short of it, and the
+    straight-phase law intercepts it."""
+    leg = Leg(0.0, 200.0, 1000.0, 200.0)
+    plan = plan_turn(0.0, 0.0, math.pi / 2, 0.0, leg, MODEL, 1.0)
+    assert plan.kind == "C" and plan.sweeps[0][0] == -1
+
+
+def test_no_plan_when_already_on_course():
+    leg = Leg(0.0, 0.0, 100.0, 0.0)
+    assert plan_turn(-5.0, 0.5, math.radians(0.5), 0.0, leg, MODEL, 1.0) is None
+
+
+def test_wind_is_in_the_prediction():
+    model = TurnModel(*(getattr(MODEL, f) for f in ("turn_rate_limit_radps",
+                      "turn_acceleration_limit_radps2", "dt_s", "airspeed_mps")),
+                      wind_north_mps=1.0, wind_east_mps=0.0)
+    north, east, heading, leg = CORNERS[0][1:]
+    plan = plan_turn(north, east, heading, 0.0, leg, model, 1.0, leg.length_m - 20.0)
+    end = fly_plan(plan, north, east, heading, model)
+    assert leg.cross_track_m(*end) == pytest.approx(plan.end_cross_track_m, abs=1e-6)
+    assert abs(plan.end_cross_track_m) <= 1.0
