@@ -254,6 +254,31 @@ def certify_first_step_set(all_feasible, c_min: float, c_max: float, iters: int 
     return best, True
 
 
+def _final_reduction(G_x, G_ax, G_v, G_t, h, dx_domain, v_box, protect) -> np.ndarray:
+    """Exact redundancy removal of the QP's own rows, in the lifted variables
+    (dx, s, v, t) with s >= |dx| and t >= |v| as fixed rows; dx within the domain. A row is
+    dropped only if the others imply it there, so the feasible set does not change.
+    Returns the indices kept (``protect`` rows always kept)."""
+    n, nv = G_x.shape[1], G_v.shape[1]
+    A = np.hstack([G_x, G_ax, G_v, G_t])
+    In, Iv = np.eye(n), np.eye(nv)
+    Zn, Zv, Znv = np.zeros((n, n)), np.zeros((nv, nv)), np.zeros((n, nv))
+    fixed_A = np.vstack([
+        np.hstack([In, -In, Znv, Znv]), np.hstack([-In, -In, Znv, Znv]),
+        np.hstack([Znv.T, Znv.T, Iv, -Iv]), np.hstack([Znv.T, Znv.T, -Iv, -Iv])])
+    fixed_b = np.zeros(2 * n + 2 * nv)
+    lo = np.concatenate([-dx_domain, np.zeros(n), -v_box, np.zeros(nv)])
+    hi = np.concatenate([dx_domain, dx_domain, v_box, v_box])
+    cand = np.flatnonzero(~protect)
+    try:
+        keep = remove_redundant(A[cand], h[cand], lo, hi,
+                                fixed=(np.vstack([fixed_A, A[protect]]),
+                                       np.concatenate([fixed_b, h[protect]])))
+    except EmptySetError:
+        return np.arange(len(h))
+    return np.sort(np.concatenate([np.flatnonzero(protect), cand[keep]]))
+
+
 def design_loop(model: UncertainModel, settings: SMPCSettings, rng: np.random.Generator
                 ) -> LoopDesign:
     """Offline design of one loop; see the module docstring."""
@@ -361,6 +386,16 @@ def design_loop(model: UncertainModel, settings: SMPCSettings, rng: np.random.Ge
 
     G_v, G_t = np.array(rows_v), np.array(rows_t)
     G_x, G_ax, h = np.array(rows_x), np.array(rows_ax), np.array(rhs)
+    kinds_arr = np.array(kinds)
+    rows_before_final = len(h)
+    if settings.final_redundancy_removal:
+        keep = _final_reduction(G_x, G_ax, G_v, G_t, h, dx_domain, v_box,
+                                protect=kinds_arr == "first_step_input")
+        G_v, G_t, G_x, G_ax, h = G_v[keep], G_t[keep], G_x[keep], G_ax[keep], h[keep]
+        kinds_arr = kinds_arr[keep]
+        for key in counts:
+            counts[key]["after"] = int(np.sum(kinds_arr == key))
+    kinds = kinds_arr.tolist()
     feasible = _qp_feasible(G_v, G_t, h, -v_box, v_box)
     t_end = time.perf_counter()
     info = {
@@ -379,6 +414,7 @@ def design_loop(model: UncertainModel, settings: SMPCSettings, rng: np.random.Ge
         "lmi_gamma": gain.gamma,
         "lmi_status": gain.solver_status,
         "noise_halfwidth_used": noise.tolist(),
+        "rows_before_final_reduction": int(rows_before_final),
         "first_step_set_scale": float(scale),
         "recursive_feasibility_certified": bool(certified),
         "P_minus_P_expected_min_eig": float(np.min(np.linalg.eigvalsh(P - P_exp))),

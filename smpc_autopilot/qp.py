@@ -4,7 +4,7 @@ For the measured deviation dx, in y = [v; t] (t only when the design has |v| ter
 
     min_y  0.5 y' H y + c(dx)' y,       H = 2 blkdiag(S_vv, rho I) / s,  c = 2 [S_vx dx; 0] / s
     s.t.   [G_v  G_t] y <= h - G_x dx - G_ax |dx|,    v - t <= 0,  -v - t <= 0,
-           v_lo <= v <= v_hi,  0 <= t <= v_hi - v_lo,
+           v_lo <= v <= v_hi,  0 <= t <= max(|v_lo|, |v_hi|),
 
 which is  min_v z' S z  up to the constant dx' S_xx dx (s scales the cost to order one;
 rho = 1e-9 keeps H positive definite for DAQP and is used by both backends so that they
@@ -74,7 +74,7 @@ class LoopQP:
         hi = np.asarray(design.v_hi, float)
         if self.with_t:
             self.y_lo = np.concatenate([lo, np.zeros(self.nt)])
-            self.y_hi = np.concatenate([hi, hi - lo])
+            self.y_hi = np.concatenate([hi, np.maximum(np.abs(lo), np.abs(hi))])
         else:
             self.y_lo, self.y_hi = lo, hi
         self.backend_name = backend

@@ -94,13 +94,16 @@ def _first_hit(A: np.ndarray, slack: np.ndarray, direction: np.ndarray) -> tuple
 
 
 def remove_redundant(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                     tol: float = 1e-9) -> np.ndarray:
+                     tol: float = 1e-9, fixed: tuple[np.ndarray, np.ndarray] | None = None
+                     ) -> np.ndarray:
     """Indices of the non-redundant rows of {A z <= b} within lo <= z <= hi (Clarkson).
 
     For every candidate row i: maximize a_i' z over the rows found so far (plus a_i' z <=
     b_i + 1 to keep the LP bounded); if the optimum is <= b_i the row is redundant,
     otherwise the ray from an interior point to the optimizer first hits a non-redundant row,
-    which joins the kept set. Raises :class:`EmptySetError` if the set has no interior.
+    which joins the kept set. ``fixed = (A_f, b_f)``: rows that are always part of the set
+    (and of every LP) but are not candidates. Raises :class:`EmptySetError` if the set has
+    no interior.
     """
     A = np.asarray(A, float)
     b = np.asarray(b, float)
@@ -108,7 +111,12 @@ def remove_redundant(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarra
     if cand.size == 0:
         return cand
     Ac, bc = A[cand], b[cand]
-    zc, _ = chebyshev_center(Ac, bc, lo, hi)
+    if fixed is not None:
+        Af, bf = np.asarray(fixed[0], float), np.asarray(fixed[1], float)
+        zc, _ = chebyshev_center(np.vstack([Ac, Af]), np.concatenate([bc, bf]), lo, hi)
+    else:
+        Af, bf = np.zeros((0, A.shape[1])), np.zeros(0)
+        zc, _ = chebyshev_center(Ac, bc, lo, hi)
     slack = bc - Ac @ zc
     kept: list[int] = []
     kept_set: set[int] = set()
@@ -120,8 +128,8 @@ def remove_redundant(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarra
             continue
         while True:
             rows = kept + [i]
-            Aub = Ac[rows]
-            bub = bc[rows].copy()
+            Aub = np.vstack([Af, Ac[rows]])
+            bub = np.concatenate([bf, bc[rows]])
             bub[-1] += 1.0
             res = linprog(-Ac[i], A_ub=Aub, b_ub=bub, bounds=bounds, method="highs")
             if res.status != 0:

@@ -82,6 +82,9 @@ class SMPCSettings:
         Largest scale c of the first-step target box C = {|dx| <= c * state box} (the
         design bisects below it until the QP is feasible on C, certifying recursive
         feasibility).
+    final_redundancy_removal : bool
+        After the reduction, remove the QP rows that the others imply (exact LPs in the
+        lifted variables of the |.| terms): a smaller QP, the same feasible set.
     gain_input_bound_fraction : float
         > 0: the LMI also asks |K_j x| <= fraction * (smallest input deviation range) on an
         ellipsoid containing the scaled state box's ball; 0: no input condition on K.
@@ -115,6 +118,7 @@ class SMPCSettings:
     noise_scale: float = 0.05
     gain_input_bound_fraction: float = 1.0
     first_step_set_max: float = 1.0
+    final_redundancy_removal: bool = True
     seed: int = 20190611
 
     def __post_init__(self) -> None:
@@ -178,6 +182,8 @@ class SMPCSettings:
             raise SettingsError("first_step_set_max: expected 0 < c <= domain_box_factor")
         if not (0.0 <= self.gain_input_bound_fraction <= 10.0):
             raise SettingsError("gain_input_bound_fraction: expected 0 <= fraction <= 10")
+        if not isinstance(self.final_redundancy_removal, bool):
+            raise SettingsError("final_redundancy_removal: expected true or false")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise SettingsError("seed: expected a non-negative integer")
 

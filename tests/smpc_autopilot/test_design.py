@@ -18,10 +18,14 @@ def test_design_contract(small_design, small_settings):
         assert np.all(loop.lyap_vertex_max <= 1e-6 * np.max(np.abs(loop.P)))
         info = loop.info
         assert info["samples_per_constraint"] == 400
-        # every sampled (step, row, side) becomes one row; before counts N per row
+        # N samples per (step 1..T-1, state, side); compression leaves one row each, the
+        # final redundancy removal fewer
         c = info["counts_by_kind"]
-        assert c["state"]["before"] == 400 * c["state"]["after"]
+        assert c["state"]["before"] == 400 * 2 * n * (T - 1)
+        assert 0 < c["state"]["after"] <= 2 * n * (T - 1)
+        assert info["rows_before_final_reduction"] >= info["constraints_after_reduction"]
         assert info["constraints_after_reduction"] == len(loop.h)
+        assert sum(v["after"] for v in c.values()) == len(loop.h)
         assert info["feasible_at_trim"]
         assert np.all(np.linalg.eigvalsh(0.5 * (loop.S + loop.S.T)) > -1e-9 * np.abs(loop.S).max())
 
@@ -81,3 +85,35 @@ def test_exact_reduction_design_is_not_more_conservative(small_settings, tmp_pat
             n_c += ok_c
             n_e += ok_e
         assert n_e >= n_c
+
+
+def test_final_redundancy_removal_keeps_the_feasible_set(small_settings, tmp_path, rng):
+    from smpc_autopilot.qp import LoopQP
+    a = design_smpc(small_settings, models_provider=synthetic_linearize, cache_dir=tmp_path)
+    b = design_smpc(small_settings.replace(final_redundancy_removal=False),
+                    models_provider=synthetic_linearize, cache_dir=tmp_path)
+    for la, lb in ((a.longitudinal, b.longitudinal), (a.lateral, b.lateral)):
+        assert len(la.h) < len(lb.h)
+        assert la.info["rows_before_final_reduction"] == len(lb.h)
+        qa, qb = LoopQP(la, "daqp"), LoopQP(lb, "daqp")
+        agree = 0
+        for _ in range(60):
+            dx = rng.uniform(-1, 1, la.n) * la.state_box * rng.choice([0.05, 0.2, 0.4])
+            sa, sb = qa.solve(dx), qb.solve(dx)
+            assert sa.ok == sb.ok
+            if sa.ok:
+                agree += 1
+                assert np.max(np.abs(sa.v - sb.v)) < 1e-6   # same set, same optimum
+        assert agree > 10
+        # membership of random (dx, v) points: reduced rows accept exactly what all rows accept
+        k = 40000
+        pts_dx = rng.uniform(-1, 1, (k, la.n)) * la.state_box * rng.choice([0.01, 0.05, 0.2], (k, 1))
+        pts_v = rng.uniform(-1, 1, (k, la.G_v.shape[1])) * rng.choice([1e-4, 1e-3, 1e-2], (k, 1))
+
+        def accepts(L):
+            lhs = pts_v @ L.G_v.T + np.abs(pts_v) @ L.G_t.T
+            rhs = L.h - pts_dx @ L.G_x.T - np.abs(pts_dx) @ L.G_ax.T
+            return np.all(lhs <= rhs + 1e-12, axis=1)
+
+        fa, fb = accepts(la), accepts(lb)
+        assert 0 < fb.sum() < len(fb) and np.array_equal(fa, fb)

@@ -1,0 +1,52 @@
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "design_smpc.py"
+
+
+def run(*args, cwd):
+    return subprocess.run([sys.executable, str(SCRIPT), *args], cwd=cwd, capture_output=True,
+                          text=True, timeout=600)
+
+
+@pytest.mark.parametrize("args,word", [
+    (("--epsilon", "1.5"), "epsilon"), (("--epsilon", "0"), "epsilon"),
+    (("--horizon", "0"), "horizon_steps"), (("--horizon", "x"), "horizon"),
+    (("--delta", "-1"), "delta"), (("--reduction", "magic"), "reduction"),
+])
+def test_bad_input_exits_2_with_one_line(tmp_path, args, word):
+    r = run(*args, "--cache-dir", str(tmp_path / "c"), cwd=tmp_path)
+    assert r.returncode == 2 and word in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    assert not (tmp_path / "c").exists()
+
+
+def test_q_not_positive_definite_from_toml(tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text("q_long_diag = [1.0, 0.0, 1.0, 1.0, 1.0]\n")
+    r = run("--settings", str(p), cwd=tmp_path)
+    assert r.returncode == 2 and "positive definite" in r.stderr
+
+
+def test_json_record_and_cache_hit(tmp_path):
+    pytest.importorskip("aircraft.linear_models")
+    args = ("--horizon", "3", "--samples", "300", "--cache-dir", str(tmp_path / "c"), "--json")
+    r1 = run(*args, cwd=tmp_path)
+    assert r1.returncode == 0, r1.stderr
+    d1 = json.loads(r1.stdout)
+    for loop in ("longitudinal", "lateral"):
+        rec = d1[loop]
+        for key in ("samples_per_constraint", "constraints_sampled", "constraints_after_reduction",
+                    "design_time_s", "K", "spectral_radius_max"):
+            assert key in rec
+        assert rec["samples_per_constraint"] == 300 and rec["spectral_radius_max"] < 1
+        assert rec["constraints_after_reduction"] < rec["constraints_sampled"]
+    assert len(d1["longitudinal"]["K"]) == 2 and len(d1["longitudinal"]["K"][0]) == 5
+    assert not d1["cache_hit"] and Path(d1["cache"]).exists()
+    r2 = run(*args, cwd=tmp_path)
+    d2 = json.loads(r2.stdout)
+    assert d2["cache_hit"] and d2["cache"] == d1["cache"] and d2["wall_time_s"] < 1.0
