@@ -191,7 +191,9 @@ def compare_pair(ref: RunData, new: RunData, tol: Tolerances, path_north, path_e
     end_r = float(rs[-1]) if rs.size else float("nan")
     end_n = float(ns[-1]) if ns.size else float("nan")
     metrics = (
-        MetricResult("status", ref.status, new.status, float("nan"), None),
+        MetricResult("status", ref.status, new.status, float("nan"), None,
+                     detail=(new.record.get("reason") or ref.record.get("reason") or "")
+                     if ref.status != new.status else ""),
         MetricResult("horizontal_path_max_m", None, None, by_path.horizontal_max_m,
                      tol.horizontal_path_max_m, "m",
                      f"at t = {by_path.worst_time_s:.1f} s" if by_path.matched else
@@ -308,18 +310,19 @@ ROW_COLUMNS = ("time_s", "north_m", "east_m", "h_m", "cte_m", "waypoints_reached
 
 
 def differing_rows(pair: PairComparison) -> list[str]:
-    """The REF and NEW log rows nearest the time of the pair's largest deviation under
-    each alignment (the rows that differ most), as text lines."""
+    """The REF and NEW log rows compared where the pair deviates most, under each
+    alignment (by time: the rows at that time; by path: a sample and the sample of the
+    other track nearest its match), as text lines."""
     names = [c for c in ROW_COLUMNS if c in pair.ref.log.columns and c in pair.new.log.columns]
     lines = []
     for label, dev in (("path", pair.path_deviation), ("time", pair.time_deviation)):
-        if not dev.matched or not len(pair.ref.log) or not len(pair.new.log):
+        if not dev.matched or dev.worst_ref_row < 0 or dev.worst_new_row < 0:
             continue
         lines.append(f"run {pair.index}: rows at the largest deviation aligned by {label} "
-                     f"({dev.horizontal_max_m:.3f} m at t = {dev.worst_time_s:.1f} s):")
+                     f"({dev.horizontal_max_m:.3f} m):")
         lines.append("      " + "  ".join(f"{c:>17}" for c in names))
-        for side, log in (("REF", pair.ref.log), ("NEW", pair.new.log)):
-            row = int(np.argmin(np.abs(log["time_s"] - dev.worst_time_s)))
+        for side, log, row in (("REF", pair.ref.log, dev.worst_ref_row),
+                               ("NEW", pair.new.log, dev.worst_new_row)):
             lines.append(f"  {side} " + "  ".join(f"{log[c][row]:17.10g}" for c in names))
     return lines
 
@@ -333,8 +336,9 @@ def verdict(comparison: Comparison) -> str:
     parts = []
     for pair in failing:
         names = ", ".join(
-            f"{m.name} {_fmt(m.difference, m.unit)} > {_fmt(m.tolerance, m.unit)}"
-            if m.tolerance is not None else f"status {m.ref} -> {m.new}"
+            f"status {m.ref} -> {m.new}" if m.tolerance is None
+            else f"{m.name} n/a" if math.isnan(m.difference)
+            else f"{m.name} {_fmt(m.difference, m.unit)} > {_fmt(m.tolerance, m.unit)}"
             for m in pair.failures)
         parts.append(f"run {pair.index}: {names}")
     return f"FAIL: {len(failing)} of {n} run pairs out of tolerance; " + "; ".join(parts)

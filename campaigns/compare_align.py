@@ -62,6 +62,9 @@ class TrackDeviation:
     worst_time_s : float
         Reference time of the largest horizontal deviation (for path alignment the time of
         the sample, on whichever track, where it occurs), s.
+    worst_ref_row, worst_new_row : int
+        The rows of the two logs compared there (for path alignment the matched point's
+        nearest sample on the other track); -1 when nothing was matched.
     """
 
     horizontal_max_m: float
@@ -70,17 +73,21 @@ class TrackDeviation:
     matched: int
     unmatched: int
     worst_time_s: float
+    worst_ref_row: int = -1
+    worst_new_row: int = -1
 
     @classmethod
     def from_samples(cls, horizontal: np.ndarray, vertical: np.ndarray, times: np.ndarray,
-                     unmatched: int) -> TrackDeviation:
+                     unmatched: int, ref_rows: np.ndarray | None = None,
+                     new_rows: np.ndarray | None = None) -> TrackDeviation:
         if horizontal.size == 0:
             nan = float("nan")
             return cls(nan, nan, nan, 0, int(unmatched), nan)
         worst = int(np.argmax(horizontal))
+        rows = (-1, -1) if ref_rows is None else (int(ref_rows[worst]), int(new_rows[worst]))
         return cls(float(horizontal[worst]), float(np.sqrt(np.mean(horizontal**2))),
                    float(np.max(vertical)), int(horizontal.size), int(unmatched),
-                   float(times[worst]))
+                   float(times[worst]), *rows)
 
 
 def resample_polyline(north: np.ndarray, east: np.ndarray, spacing_m: float
@@ -148,10 +155,22 @@ def time_aligned_deviation(ref_t, ref_n, ref_e, ref_h, new_t, new_n, new_e, new_
     dh = np.interp(t, new_t, new_h) - np.asarray(ref_h, dtype=float)[inside]
     new_inside = int(np.sum((new_t >= lo - 1e-9) & (new_t <= hi + 1e-9)))
     unmatched = int(ref_t.size - t.size + new_t.size - new_inside)
-    return TrackDeviation.from_samples(np.hypot(dn, de), np.abs(dh), t, unmatched)
+    right = np.clip(np.searchsorted(new_t, t), 1, new_t.size - 1) if new_t.size > 1 else (
+        np.zeros(t.size, dtype=int))
+    nearest = (right - (np.abs(new_t[right - 1] - t) <= np.abs(new_t[right] - t))
+               if new_t.size > 1 else right)
+    return TrackDeviation.from_samples(np.hypot(dn, de), np.abs(dh), t, unmatched,
+                                       np.flatnonzero(inside), nearest)
 
 
 def deviation_profile(s_a, n_a, e_a, h_a, s_b, n_b, e_b, h_b, window_m):
+    """Per-sample deviation of track a from track b under path alignment (see
+    :func:`_profile`): ``(horizontal, vertical)``."""
+    horizontal, vertical, _ = _profile(s_a, n_a, e_a, h_a, s_b, n_b, e_b, h_b, window_m)
+    return horizontal, vertical
+
+
+def _profile(s_a, n_a, e_a, h_a, s_b, n_b, e_b, h_b, window_m):
     """Per-sample deviation of track a from track b under path alignment.
 
     Returns ``(horizontal, vertical)``, one value per sample of a: the distance to the
@@ -159,13 +178,13 @@ def deviation_profile(s_a, n_a, e_a, h_a, s_b, n_b, e_b, h_b, window_m):
     progress overlaps ``[s_a - window_m, s_a + window_m]``, and the altitude difference at
     that point; NaN where b has no segment in the window, or where the nearest point is
     b's first or last sample with the projection clamped there (a is beyond b's ends).
+    The third array is the sample of b nearest the matched point (-1 where unmatched).
     """
     horizontal = np.full(s_a.size, np.nan)
     vertical = np.full(s_a.size, np.nan)
-    if s_b.size == 0:
-        return horizontal, vertical
-    if s_b.size < 2:  # a single sample has no extent to project onto
-        return horizontal, vertical
+    match = np.full(s_a.size, -1, dtype=int)
+    if s_b.size < 2:  # no sample, or a single one with no extent to project onto
+        return horizontal, vertical, match
     an, ae, ah = n_b[:-1], e_b[:-1], h_b[:-1]
     dn, de, dh = np.diff(n_b), np.diff(e_b), np.diff(h_b)
     sb = np.minimum(s_b[:-1], s_b[1:])
@@ -196,7 +215,8 @@ def deviation_profile(s_a, n_a, e_a, h_a, s_b, n_b, e_b, h_b, window_m):
             continue  # beyond b's first or last sample: nothing to compare with
         horizontal[i] = dist[best]
         vertical[i] = abs(ah[sl][best] + lam[best] * dh[sl][best] - h_a[i])
-    return horizontal, vertical
+        match[i] = lo + best + int(lam[best] > 0.5)
+    return horizontal, vertical, match
 
 
 def path_aligned_deviation(ref_t, ref_n, ref_e, ref_h, ref_s, new_t, new_n, new_e, new_h,
@@ -206,11 +226,14 @@ def path_aligned_deviation(ref_t, ref_n, ref_e, ref_h, ref_s, new_t, new_n, new_
     arrays = [np.asarray(a, dtype=float) for a in (ref_t, ref_n, ref_e, ref_h, ref_s,
                                                     new_t, new_n, new_e, new_h, new_s)]
     rt, rn, re, rh, rs, nt, nn, ne, nh, ns = arrays
-    h1, v1 = deviation_profile(rs, rn, re, rh, ns, nn, ne, nh, window_m)
-    h2, v2 = deviation_profile(ns, nn, ne, nh, rs, rn, re, rh, window_m)
+    h1, v1, m1 = _profile(rs, rn, re, rh, ns, nn, ne, nh, window_m)
+    h2, v2, m2 = _profile(ns, nn, ne, nh, rs, rn, re, rh, window_m)
     horizontal = np.concatenate([h1, h2])
     vertical = np.concatenate([v1, v2])
     times = np.concatenate([rt, nt])
+    ref_rows = np.concatenate([np.arange(rs.size), m2])
+    new_rows = np.concatenate([m1, np.arange(ns.size)])
     matched = np.isfinite(horizontal)
     return TrackDeviation.from_samples(horizontal[matched], vertical[matched], times[matched],
-                                       int(np.sum(~matched)))
+                                       int(np.sum(~matched)), ref_rows[matched],
+                                       new_rows[matched])
