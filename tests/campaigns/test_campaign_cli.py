@@ -116,7 +116,10 @@ def test_layout_summary_and_metrics(pool_campaign, short_mission):
 def test_serial_run_reproduces_parallel_bit_for_bit(pool_campaign, short_mission, tmp_path):
     _, pool_out = pool_campaign
     out = tmp_path / "serial"
-    assert main(_argv(short_mission, out, "--workers", "1", "--no-plots")) == 0
+    # rerun from the campaign.toml the pool campaign wrote: it holds every setting
+    assert main(["--config", str(pool_out / "campaign.toml"), "--out", str(out),
+                 "--workers", "1", "--no-plots"]) == 0
+    assert (out / "campaign.toml").read_text() == (pool_out / "campaign.toml").read_text()
     for i in range(RUNS):
         _logs_equal_but_timing(pool_out / "runs" / f"run_{i:03d}.csv",
                                out / "runs" / f"run_{i:03d}.csv")
