@@ -7,9 +7,9 @@ temporary folder, then compare with ``python -m campaigns.compare REF NEW`` and 
 tolerances (``campaigns/tolerances.toml``) or ``--tolerances FILE``. Prints each
 comparison's table and a last line with the verdict per mission.
 
-Exit status: 0 every mission within tolerance, 1 some mission out of tolerance (or its
-campaign failed to fly), 2 bad input (no references, a reference that cannot be read, bad
-option). With ``--report DIR`` each comparison also writes ``DIR/<name>/report.md`` and
+Exit status: 0 every mission within tolerance, 1 some mission out of tolerance (a run that
+failed in flight counts: its status differs), 2 bad input (no references, a reference that
+cannot be read or flown at all, bad option). With ``--report DIR`` each comparison also writes ``DIR/<name>/report.md`` and
 overlay figures; ``--keep DIR`` keeps the campaigns flown.
 
 Usage::
@@ -94,10 +94,11 @@ def run(args, refs, settings, work: Path) -> int:
                             log_path=work / f"{name}.log")
         flown = time.perf_counter() - start
         if code == 2 or not (out / "summary.json").is_file():
+            # the reference could not be flown at all (its settings or mission rejected)
             print(f"{PROG}: {name}: campaigns.run exited {code}:\n"
                   + (work / f"{name}.log").read_text(), file=sys.stderr)
             verdicts.append(f"{name}: campaign did not run (exit {code})")
-            worst = max(worst, 1)
+            worst = 2
             continue
         argv = [str(ref), str(out)]
         if args.tolerances is not None:
@@ -111,7 +112,7 @@ def run(args, refs, settings, work: Path) -> int:
             return 2
         verdicts.append(f"{name}: {'PASS' if result == 0 else 'FAIL'}")
         worst = max(worst, result)
-    print(f"{PROG}: {'PASS' if worst == 0 else 'FAIL'} ({'; '.join(verdicts)})")
+    print(f"{PROG}: {('PASS', 'FAIL', 'ERROR')[worst]} ({'; '.join(verdicts)})")
     return worst
 
 
