@@ -9,8 +9,9 @@ comparison's table and a last line with the verdict per mission.
 
 Exit status: 0 every mission within tolerance, 1 some mission out of tolerance (a run that
 failed in flight counts: its status differs), 2 bad input (no references, a reference that
-cannot be read or flown at all, bad option). With ``--report DIR`` each comparison also writes ``DIR/<name>/report.md`` and
-overlay figures; ``--keep DIR`` keeps the campaigns flown.
+cannot be read or flown at all, bad option). With ``--report DIR`` each comparison also
+writes ``DIR/<name>/report.md`` and overlay figures; ``--keep DIR`` keeps the campaigns
+flown.
 
 Usage::
 
