@@ -6,7 +6,9 @@ and it shows in the way the guidance reads the frame, as flat ground:
 
 * horizontal: the plane's ``hypot(north, east)`` is ``R sin(s / R)`` for a point at
   geodesic distance ``s``, shorter by ``s**3 / (6 R**2)``: 0.03 mm at 2 km, 4 mm at 10 km,
-  3 cm at 20 km (``R`` about 6,371 km). The bearing is exact to well under 1e-6 rad;
+  3 cm at 20 km (``R`` about 6,371 km; distances measured at home's height, which are
+  longer than on the ellipsoid by the factor ``1 + h / R``, 16 ppm at 100 m). The bearing
+  is exact to well under 1e-6 rad;
 * vertical: a point at the home's ellipsoidal height lies ``s**2 / (2 R)`` below the
   plane, 0.31 m at 2 km. The guidance does not use ``down`` for altitude: a waypoint's
   altitude above home is the difference of heights (or the file's relative altitude).

@@ -239,7 +239,7 @@ def fly_mission(mission, settings: GuidanceSettings | None = None, *,
                                  airspeed_mps=settings.airspeed_mps,
                                  roll_time_constant_s=roll_time_constant_s,
                                  wind_north_mps=wind_mps[0], wind_east_mps=wind_mps[1])
-    loop_ = HeadingLoop(settings)
+    heading_loop = HeadingLoop(settings)
     dt = settings.guidance_period_s
     steps = int(round(max_time_s / dt))
     rows = []
@@ -249,7 +249,7 @@ def fly_mission(mission, settings: GuidanceSettings | None = None, *,
         started = time.perf_counter()
         ref = guidance.update(nav)
         spent += time.perf_counter() - started
-        phi_ref = loop_.update(ref.psi_ref_rad, nav.heading_rad, ref.turn_rate_ref_radps)
+        phi_ref = heading_loop.update(ref.psi_ref_rad, nav.heading_rad, ref.turn_rate_ref_radps)
         rows.append((step * dt, nav.north_m, nav.east_m, nav.heading_rad, aircraft.bank_rad,
                      ref.psi_ref_rad, phi_ref, ref.cross_track_m, int(ref.phase), ref.leg,
                      ref.target))

@@ -4,39 +4,42 @@ When a waypoint is reached the aircraft is still on the old leg, up to 20 m (the
 radius) before the corner, and its turn radius is about 40 m. Turning straight toward the
 new course ("C") then overshoots the new line; between the paddy field's lines, 20 m
 apart, a 180 deg turn ends about 60 m beyond the next line. Two turns of opposite
-directions ("CC": away from the line by ``beta``, then back to the leg's heading) land on
-it: for two arcs of radius ``rho`` (leg frame: ``y`` to the right of the leg, ``theta``
-the heading relative to it, ``s1 = +1`` right) the condition is
-``cos(theta1) = (cos(theta0) + 1 + y0 / (s1 rho)) / 2``, the Dubins path to a line; for
-the 20 m reversal it is the "bulb" turn, about 75 deg away and 255 deg back.
+directions ("CC": ``beta`` in direction ``s1``, then back to the leg's heading) land on
+it. For two arcs of radius ``rho`` joined at a point (leg frame: ``y`` to the right of the
+leg, ``theta`` the heading relative to it, ``s1 = +1`` right) the condition is
+``cos(theta1) = (cos(theta0) + 1 + y0 / (s1 rho)) / 2``, the Dubins path to a line: at an
+ordinary corner an "S" (past the new course, then back), for the 20 m reversal the "bulb"
+(75 deg away from the next line, then 255 deg toward it).
 
 Two arcs joined at a point are not flyable, though: reversing the bank takes seconds. So
 the planner predicts each candidate with the smoother's own heading tracker
 (:func:`guidance.smoother.track_heading`) at the guidance period, the aircraft flying the
-reference heading at airspeed ``V`` in the estimated wind, and finds ``beta`` by bisection
-on the predicted cross-track error at the end of the turn:
+reference heading (behind it by ``heading_lag_s``) at airspeed ``V`` in the estimated
+wind, and finds ``beta`` as a root of the predicted cross-track error at the end of the
+turn:
 
 1. predict "C"; take it if it ends within ``tolerance_m`` of the line, or short of it
    (the straight-phase law then intercepts the line, no overshoot);
-2. otherwise scan ``beta`` in 45 deg steps for both ``s1`` (and where ``beta`` alone
-   reaches the leg's heading, the start of the overshoot-and-back "S"), bisect the sign
-   changes
-   of the end cross-track error, cheapest first, the cost being the time to a fixed
-   point far down the leg (the shortest path, as Dubins'); take the first that lands on
-   the line before the circle of the waypoint the leg leads to (``latest_landing_m``):
-   a turn that skipped the leg would reach that waypoint before being on its line. This
-   is what picks the bulb for the paddy field: the loop the other way lands at the
+2. otherwise look for the "S" next to each direction's plain turn (``beta`` from where
+   the first turn alone reaches the leg's heading, 45 deg on), then, if none lands, scan
+   ``beta`` in 45 deg steps for both ``s1``; solve each sign change of the end
+   cross-track error (regula falsi), cheapest first, the cost being the time to a fixed
+   point far down the leg (the shortest path, as Dubins'), and take the cheapest that
+   lands on the line before the circle of the waypoint the leg leads to
+   (``latest_landing_m``): a turn that skipped the leg would reach that waypoint before
+   being on its line. This is what picks the bulb for the paddy field (about 55 deg away
+   and 235 deg back with the smoother's limits): the loop the other way lands in the
    middle of the line, past its first waypoint;
 3. no "CC" lands (rare): take "C".
 
 The plan is a list of heading sweeps ``(direction, angle)`` that
 :class:`TurnExecution` feeds to the smoother as forced-direction turns, so the flown
 reference is the predicted one. The aircraft is not quite on the reference (it lags it
-while the bank builds up, ``heading_lag_s`` in the model): 30 deg before the end of the
-first of two turns the plan is solved again from the state then (:func:`revise_turn`,
-same shape, only the rest of the first turn changes), which takes out the error of the
-roll-in. A prediction costs a few hundred tracker steps; plans are made only when a
-waypoint is reached, and revised once.
+while the bank builds up): 30 deg before the end of the first of two turns the plan is
+solved again from the state then (:func:`revise_turn`, same shape, only the rest of the
+first turn changes), which takes out most of the error of the roll-in. A prediction costs
+a few hundred tracker steps (0.1 to 0.5 ms); plans are made only when a waypoint is
+reached, and revised once.
 """
 
 from __future__ import annotations
@@ -49,7 +52,8 @@ from guidance.angles import wrap_pi
 from guidance.cross_track import Leg
 from guidance.smoother import track_heading
 
-__all__ = ["TurnExecution", "TurnModel", "TurnPlan", "plan_turn", "predict_turn", "revise_turn"]
+__all__ = ["TurnExecution", "TurnModel", "TurnPlan", "heading_for_course", "plan_turn",
+           "predict_turn", "revise_turn"]
 
 _TWO_PI = 2.0 * math.pi
 #: A sweep counts as done within this angle of its end, rad (the tracker's linear zone
@@ -153,12 +157,23 @@ def predict_turn(north_m: float, east_m: float, heading_rad: float, rate_radps: 
     return north_m, east_m, steps * dt
 
 
+def heading_for_course(course_rad: float, wind_north_mps: float, wind_east_mps: float,
+                       airspeed_mps: float) -> float:
+    """Heading that makes good ``course_rad`` in the wind (the wind triangle).
+
+    ``psi = chi - asin(w_x / V)``, ``w_x = w_E cos(chi) - w_N sin(chi)`` the wind's
+    component to the right of the course; ``w_x / V`` is clipped to +-0.9 (a wind near the
+    airspeed leaves no heading that makes the course good).
+    """
+    cross = (wind_east_mps * math.cos(course_rad)
+             - wind_north_mps * math.sin(course_rad)) / airspeed_mps
+    return course_rad - math.asin(max(-0.9, min(0.9, cross)))
+
+
 def _leg_heading(leg: Leg, model: TurnModel) -> float:
-    """Heading that flies the leg's course in the wind (wind triangle)."""
-    course = leg.course_rad
-    cross = (model.wind_east_mps * math.cos(course)
-             - model.wind_north_mps * math.sin(course)) / model.airspeed_mps
-    return course - math.asin(max(-0.9, min(0.9, cross)))
+    """Heading that flies the leg's course in the model's wind."""
+    return heading_for_course(leg.course_rad, model.wind_north_mps, model.wind_east_mps,
+                              model.airspeed_mps)
 
 
 def plan_turn(north_m: float, east_m: float, heading_rad: float, rate_radps: float, leg: Leg,

@@ -56,7 +56,14 @@ from guidance.angles import wrap_pi
 from guidance.cross_track import Leg
 from guidance.settings import LEG_TOLERANCE_M, GuidanceSettings
 from guidance.smoother import ReferenceSmoother
-from guidance.turns import TurnExecution, TurnModel, TurnPlan, plan_turn, revise_turn
+from guidance.turns import (
+    TurnExecution,
+    TurnModel,
+    TurnPlan,
+    heading_for_course,
+    plan_turn,
+    revise_turn,
+)
 
 __all__ = ["GuidanceReference", "NavState", "Phase", "ReachEvent", "WaypointGuidance"]
 
@@ -398,11 +405,9 @@ class WaypointGuidance:
                 self._phase = Phase.STRAIGHT
         elif self._phase is Phase.TURN and abs(wrap_pi(course - flown)) < self._exit_tol:
             self._phase = Phase.STRAIGHT
-        heading_cmd = course
         wind_n, wind_e = self._wind_north, self._wind_east
-        if wind_n or wind_e:
-            ratio = (wind_e * math.cos(course) - wind_n * math.sin(course)) / speed
-            heading_cmd -= math.asin(max(-0.9, min(0.9, ratio)))
+        heading_cmd = (heading_for_course(course, wind_n, wind_e, speed) if wind_n or wind_e
+                       else course)
         smoother.step(self.settings.airspeed_mps, self.points[self._target][2], heading_cmd,
                       to_go)
         self._steps += 1

@@ -7,9 +7,15 @@ from pathlib import Path
 
 import pytest
 
-from guidance.mission_files import (MissionFileError, load_mission, mission_from_local,
-                                    read_plan, read_wpl, write_plan)
-from guidance.mission_files import plan_document
+from guidance.mission_files import (
+    MissionFileError,
+    load_mission,
+    mission_from_local,
+    plan_document,
+    read_plan,
+    read_wpl,
+    write_plan,
+)
 
 CAMPAIGNS = Path(__file__).resolve().parents[2] / "campaigns"
 HOME = (45.372833, 8.292861, 120.0)
@@ -230,22 +236,27 @@ def _wpl_lines(fn):
     return change
 
 
+def _wpl_field(line: int, field: int, value: str):
+    """Set field ``field`` of line ``line`` (0: the header) to ``value``."""
+    def change(lines):
+        fields = lines[line].split("\t")
+        fields[field] = value
+        lines[line] = "\t".join(fields)
+    return _wpl_lines(change)
+
+
 MALFORMED_WPL = [
-    ("header", _wpl_lines(lambda l: l.__setitem__(0, "QGC WPL 120")), "line 1", "header"),
-    ("field count", _wpl_lines(lambda l: l.__setitem__(3, l[3].rsplit("\t", 1)[0])), "line 4",
-     "12 tab-separated fields, got 11"),
-    ("latitude text", _wpl_lines(lambda l: l.__setitem__(3, l[3].replace("\t45.", "\tN45.", 1))),
-     "line 4", "latitude is not a number"),
-    ("latitude nan", _wpl_lines(lambda l: l.__setitem__(
-        3, "\t".join(l[3].split("\t")[:8] + ["nan"] + l[3].split("\t")[9:]))),
-     "line 4", "latitude is nan"),
-    ("sequence", _wpl_lines(lambda l: l.__setitem__(4, "7" + l[4][1:])), "line 5",
-     "index 7 out of sequence (expected 3)"),
-    ("only home", _wpl_lines(lambda l: l.__delitem__(slice(3, None))), "file", "at least 2"),
-    ("no home", _wpl_lines(lambda l: l.__delitem__(slice(1, None))), "line 2", "home"),
-    ("longitude range", _wpl_lines(lambda l: l.__setitem__(
-        2, "\t".join(l[2].split("\t")[:9] + ["200.0"] + l[2].split("\t")[10:]))),
-     "line 3", "outside [-180, 180]"),
+    ("header", _wpl_lines(lambda lines: lines.__setitem__(0, "QGC WPL 120")), "line 1",
+     "header"),
+    ("field count", _wpl_lines(lambda lines: lines.__setitem__(3, lines[3].rsplit("\t", 1)[0])),
+     "line 4", "12 tab-separated fields, got 11"),
+    ("latitude text", _wpl_field(3, 8, "N45.3"), "line 4", "latitude is not a number"),
+    ("latitude nan", _wpl_field(3, 8, "nan"), "line 4", "latitude is nan"),
+    ("sequence", _wpl_field(4, 0, "7"), "line 5", "index 7 out of sequence (expected 3)"),
+    ("only home", _wpl_lines(lambda lines: lines.__delitem__(slice(3, None))), "file",
+     "at least 2"),
+    ("no home", _wpl_lines(lambda lines: lines.__delitem__(slice(1, None))), "line 2", "home"),
+    ("longitude range", _wpl_field(2, 9, "200.0"), "line 3", "outside [-180, 180]"),
 ]
 
 

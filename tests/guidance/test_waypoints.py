@@ -22,7 +22,7 @@ def nav(north, east, heading=0.0, speed=13.5, altitude=100.0):
 def test_validation():
     with pytest.raises(ValueError, match="at least 2"):
         WaypointGuidance([(0.0, 0.0, 100.0)])
-    with pytest.raises(ValueError, match="waypoint 1 to waypoint 2 is 10.0 m"):
+    with pytest.raises(ValueError, match=r"waypoint 1 to waypoint 2 is 10\.0 m"):
         WaypointGuidance([(0.0, 0.0, 100.0), (0.0, 100.0, 100.0), (0.0, 110.0, 100.0)])
     # the closing leg counts when looping
     short_loop = [(0.0, 0.0, 100.0), (0.0, 200.0, 100.0), (10.0, 5.0, 100.0)]
