@@ -211,7 +211,7 @@ class VehicleLink:
         self._next_slow_s = 0.0
         self._next_fast_s = 0.0
         self._current_seq = -1
-        self._boot_wall_s = time.monotonic()
+        self._peers: set[tuple[int, int]] = set()
 
     # --- sending ------------------------------------------------------------------------
     def _send(self, fn, *args) -> None:
@@ -315,6 +315,12 @@ class VehicleLink:
         kind = message.get_type()
         if kind == "BAD_DATA" or not self._for_us(message):
             return
+        peer = self._peer(message)
+        if peer not in self._peers:
+            # a ground station that just connected waits for a heartbeat before it reads
+            # anything else (MAVProxy drops what comes first): greet it before answering
+            self._peers.add(peer)
+            self.heartbeat()
         handler = _HANDLERS.get(kind)
         if handler is not None:
             handler(self, message)
@@ -459,11 +465,10 @@ class VehicleLink:
         wants_version = (command == mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES
                          or (command == mavlink.MAV_CMD_REQUEST_MESSAGE
                              and int(message.param1) == mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION))
+        result = mavlink.MAV_RESULT_ACCEPTED if wants_version else mavlink.MAV_RESULT_UNSUPPORTED
+        self._send(self.mav.command_ack_send, command, result, 0, 0, *self._peer(message))
         if wants_version:
-            self._send(self.mav.command_ack_send, command, mavlink.MAV_RESULT_ACCEPTED)
             self._send_version()
-        else:
-            self._send(self.mav.command_ack_send, command, mavlink.MAV_RESULT_UNSUPPORTED)
 
     def _send_version(self) -> None:
         capabilities = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT

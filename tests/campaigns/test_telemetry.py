@@ -40,7 +40,7 @@ def short_mission(tmp_path):
 def start_vehicle(url: str, *args: str) -> subprocess.Popen:
     env = dict(os.environ, PYTHONPATH=str(REPO))
     return subprocess.Popen([sys.executable, "-m", "campaigns.fly", "--mavlink", url,
-                             "--controller", "lqmpc", *args],
+                             *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
 
 
@@ -73,8 +73,15 @@ class GroundStation:
         self.link.close()
 
 
-def finish(process: subprocess.Popen, timeout: float = 120.0) -> tuple[int, str, str]:
-    out, err = process.communicate(timeout=timeout)
+def finish(process: subprocess.Popen, timeout: float = 120.0,
+           gcs: "GroundStation | None" = None) -> tuple[int, str, str]:
+    """Wait for the vehicle to exit, listening on the ground station meanwhile."""
+    deadline = time.monotonic() + timeout
+    while gcs is not None and process.poll() is None and time.monotonic() < deadline:
+        gcs.pump(0.2)
+    out, err = process.communicate(timeout=max(deadline - time.monotonic(), 1.0))
+    if gcs is not None:
+        gcs.pump(0.5)
     return process.returncode, out, err
 
 
@@ -131,7 +138,8 @@ def test_streams_the_messages_at_their_rates(short_mission):
     speed = [math.hypot(p.vx, p.vy) for p in position]  # cm/s
     assert min(speed) > 900 and max(speed) < 1800
     hud = gcs.of("VFR_HUD")
-    assert all(abs(h.airspeed - 13.5) < 2.0 for h in hud)
+    assert all(8.0 < h.airspeed < 19.0 for h in hud)  # m/s, plausible (control is tested elsewhere)
+    assert hud[0].airspeed == pytest.approx(13.5, abs=0.5)  # the trimmed start
     battery = gcs.of("BATTERY_STATUS")
     assert battery[0].battery_remaining >= battery[-1].battery_remaining
     assert battery[-1].current_consumed > battery[0].current_consumed  # mAh, falling charge
@@ -154,8 +162,9 @@ def test_streams_the_messages_at_their_rates(short_mission):
 def test_parameters_version_and_unsupported_commands(short_mission):
     port = free_udp_port()
     gcs = GroundStation(port)
+    # 40 s of flight at 2x: 20 s of wall time to talk to it
     vehicle = start_vehicle(f"udpout:127.0.0.1:{port}", "--scenario", str(short_mission),
-                            "--speedup", "5", "--max-sim-time", "20")
+                            "--speedup", "2")
     try:
         assert gcs.pump(60.0, until=lambda m: m.get_type() == "ATTITUDE") is not None
         gcs.send("param_request_list", 1, 1)
@@ -183,16 +192,19 @@ def test_parameters_version_and_unsupported_commands(short_mission):
         assert ack is not None and ack.result == mavlink.MAV_RESULT_UNSUPPORTED
         # garbage and a truncated frame on the link: the vehicle keeps flying and answering
         raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        target = gcs.of("ATTITUDE")[-1] if gcs.of("ATTITUDE") else None
-        address = gcs.link.last_address
+        address = next(iter(gcs.link.clients))  # the vehicle's socket, as the GCS saw it
         raw.sendto(b"\xfd\x09\x00\x00garbage\xff\xfe" * 20, address)
         raw.sendto(gcs.link.mav.heartbeat_encode(6, 8, 0, 0, 0).pack(gcs.link.mav)[:7], address)
         raw.close()
         gcs.messages.clear()
-        gcs.send("param_request_read", 1, 1, b"", 1)
-        reply = gcs.pump(5.0, until=lambda m: m.get_type() == "PARAM_VALUE")
+        # the stream parser resynchronises on the next frames; a ground station retries
+        for _ in range(5):
+            gcs.send("param_request_read", 1, 1, b"", 1)
+            reply = gcs.pump(0.5, until=lambda m: m.get_type() == "PARAM_VALUE")
+            if reply is not None:
+                break
         assert reply is not None and reply.param_id == "AIRSPD_CRUISE"
-        del target
+        assert gcs.of("ATTITUDE"), "the vehicle stopped streaming after the garbage"
         code, out, err = finish(vehicle)
     finally:
         vehicle.kill()
@@ -232,8 +244,7 @@ def test_upload_a_mission_and_see_it_flown():
         ack = upload(gcs, points)
         assert ack.type == mavlink.MAV_MISSION_ACCEPTED
         gcs.messages.clear()
-        code, out, err = finish(vehicle)
-        gcs.pump(1.0)
+        code, out, err = finish(vehicle, gcs=gcs)
     finally:
         vehicle.kill()
         gcs.close()
@@ -273,16 +284,17 @@ def test_bad_input_exits_2(args, words):
 
 @pytest.mark.skipif(shutil.which("mavproxy.py") is None,
                     reason="MAVProxy is not installed (pip install MAVProxy)")
-def test_mavproxy_sees_the_vehicle_and_its_waypoints(short_mission, tmp_path):
+def test_mavproxy_sees_the_vehicle_and_lists_its_waypoints(short_mission, tmp_path):
+    # the vehicle listens (udpin) and MAVProxy connects to it: MAVProxy runs --cmd before
+    # it has heard anything, so its "wp list" reaches the vehicle only on a link it opens
     port = free_udp_port()
-    mavproxy = subprocess.Popen(
-        ["mavproxy.py", f"--master=udpin:127.0.0.1:{port}", "--non-interactive",
-         "--cmd=set moddebug 0; wp list", f"--state-basedir={tmp_path}"],
-        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-        cwd=tmp_path)
+    vehicle = start_vehicle(f"udpin:127.0.0.1:{port}", "--scenario", str(short_mission),
+                            "--speedup", "2", "--max-sim-time", "16")
     time.sleep(2.0)
-    vehicle = start_vehicle(f"udpout:127.0.0.1:{port}", "--scenario", str(short_mission),
-                            "--speedup", "2", "--max-sim-time", "20")
+    mavproxy = subprocess.Popen(
+        ["mavproxy.py", f"--master=udpout:127.0.0.1:{port}", "--non-interactive",
+         "--cmd=wp list", f"--state-basedir={tmp_path}"],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=tmp_path)
     try:
         code, _, err = finish(vehicle)
     finally:
@@ -290,5 +302,9 @@ def test_mavproxy_sees_the_vehicle_and_its_waypoints(short_mission, tmp_path):
         mavproxy.terminate()
         text, _ = mavproxy.communicate(timeout=20)
     assert code == 0, err
-    assert "Detected vehicle 1:1" in text or "online system 1" in text
-    assert "Saved 3 waypoints" in text or "Requesting 3 waypoints" in text
+    assert "Detected vehicle 1:1" in text
+    assert "Requesting 3 waypoints" in text and "Saved 3 waypoints" in text, text[-2000:]
+    planned = load_mission(short_mission)
+    for w in planned.waypoints:  # MAVProxy prints each item: command frame lat lon alt ...
+        lat, lon = round(w.lat_deg * 1e7) / 1e7, round(w.lon_deg * 1e7) / 1e7
+        assert f"16 6 {lat:.10f} {lon:.10f} {w.altitude_m:.6f}" in text
