@@ -144,12 +144,41 @@ def _conservatism(settings: SMPCSettings, design, provider, samples: int, points
     return out
 
 
+def _method_comparison(settings: SMPCSettings, provider, cache_dir, rng, horizon: int,
+                       samples: int, points: int) -> dict:
+    """compress vs exact reduction at reduced sizes (the exact one is too slow at the
+    paper's): rows, design time, feasible-dx fraction and QP time (DAQP and piqp)."""
+    out = {"horizon_steps": horizon, "samples": samples}
+    s = settings.replace(horizon_steps=horizon, sample_count_override=samples,
+                         interpolation_check_points=0)
+    designs = {m: design_smpc(s.replace(reduction_method=m), models_provider=provider,
+                              cache_dir=cache_dir) for m in ("compress", "exact")}
+    for name in ("longitudinal", "lateral"):
+        entry = {}
+        dxs = [rng.uniform(-1, 1, getattr(designs["compress"], name).n)
+               * getattr(designs["compress"], name).state_box * sc
+               for sc in (0.1, 0.2, 0.3) for _ in range(points)]
+        for method, d in designs.items():
+            loop = getattr(d, name)
+            rec = {"rows": loop.info["constraints_after_reduction"],
+                   "rows_before_final_reduction": loop.info["rows_before_final_reduction"],
+                   "design_time_s": loop.info["design_time_s"]}
+            for backend in ("daqp", "piqp"):
+                qp = LoopQP(loop, backend)
+                res = [qp.solve(dx) for dx in dxs]
+                rec[f"feasible_fraction_{backend}"] = float(np.mean([r.ok for r in res]))
+                rec[f"{backend}_median_ms"] = float(np.median([r.solve_time_s for r in res]) * 1e3)
+            entry[method] = rec
+        out[name] = entry
+    return out
+
+
 def run_benchmarks(settings: SMPCSettings | None = None, models_provider=None,
                    cache_dir=".cache/smpc", recompute: bool = False, qp_steps: int = 2000,
                    closed_loop_steps: int = 3000, lqmpc_seconds: float = 10.0,
                    conservatism_samples: int = 500, conservatism_points: int = 10,
                    exact_count_rays: int = 2000, exact_count_groups: int = 2,
-                   seed: int = 1) -> dict:
+                   method_comparison: bool = True, seed: int = 1) -> dict:
     """All SMPC benchmarks at the given (default: the paper's) settings; see the module
     docstring. Returns a JSON-serializable dict."""
     settings = settings or SMPCSettings()
@@ -224,6 +253,9 @@ def run_benchmarks(settings: SMPCSettings | None = None, models_provider=None,
         result["conservatism"] = _conservatism(settings, design, provider, conservatism_samples,
                                                conservatism_points, rng, exact_count_rays,
                                                exact_count_groups)
+    if method_comparison:
+        result["methods"] = _method_comparison(settings, provider, cache_dir, rng, horizon=3,
+                                               samples=150, points=10)
     return result
 
 
@@ -268,4 +300,14 @@ def format_benchmarks(r: dict) -> str:
                 lines.append(f"    exact reduction would keep >= {lb['nonredundant_at_least']} of "
                              f"{lb['samples']} rows ({lb['state']} upper, step {lb['step']}, "
                              f"{lb['rays']} rays)")
+    if "methods" in r:
+        m = r["methods"]
+        lines.append(f"  reduction methods at T={m['horizon_steps']}, N={m['samples']} "
+                     "(rows, design s, feasible fraction of random dx, QP median ms):")
+        for name in ("longitudinal", "lateral"):
+            for method, e in m[name].items():
+                lines.append(f"    {name} {method}: rows {e['rows_before_final_reduction']} -> "
+                             f"{e['rows']}, design {e['design_time_s']:.1f} s, feasible "
+                             f"{e['feasible_fraction_daqp']:.2f}, DAQP {e['daqp_median_ms']:.3f} ms, "
+                             f"piqp {e['piqp_median_ms']:.3f} ms")
     return "\n".join(lines)
