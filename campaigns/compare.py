@@ -335,12 +335,17 @@ def verdict(comparison: Comparison) -> str:
         return f"PASS: {n} of {n} run pairs within tolerance"
     parts = []
     for pair in failing:
-        names = ", ".join(
-            f"status {m.ref} -> {m.new}" if m.tolerance is None
-            else f"{m.name} n/a" if math.isnan(m.difference)
-            else f"{m.name} {_fmt(m.difference, m.unit)} > {_fmt(m.tolerance, m.unit)}"
-            for m in pair.failures)
-        parts.append(f"run {pair.index}: {names}")
+        items = [f"status {m.ref} -> {m.new}" for m in pair.failures if m.tolerance is None]
+        items += [f"{m.name} {_fmt(m.difference, m.unit)} > {_fmt(m.tolerance, m.unit)}"
+                  for m in pair.failures
+                  if m.tolerance is not None and not math.isnan(m.difference)]
+        undefined = [m.name for m in pair.failures
+                     if m.tolerance is not None and math.isnan(m.difference)]
+        if len(undefined) > 2:  # e.g. a run that failed before its first log row
+            items.append(f"{len(undefined)} metrics n/a (no samples to compare)")
+        else:
+            items += [f"{name} n/a" for name in undefined]
+        parts.append(f"run {pair.index}: {', '.join(items)}")
     return f"FAIL: {len(failing)} of {n} run pairs out of tolerance; " + "; ".join(parts)
 
 
