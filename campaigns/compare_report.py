@@ -1,7 +1,8 @@
 """The report of ``python -m campaigns.compare --report DIR``: markdown and overlay figures.
 
 * ``DIR/report.md``: the two inputs, the tolerances, the verdict, one table per run pair
-  (every metric, FAIL marked) and the figure of the pair;
+  (every metric, FAIL marked), the log rows where a failing pair differs most, and the
+  figure of the pair;
 * ``DIR/run_NNN.png``: REF and NEW over the planned path seen from above, altitude against
   progress along the planned path, and the horizontal deviation against time under both
   alignments with the tolerances drawn.
@@ -22,7 +23,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from campaigns.compare import Comparison, PairComparison, table_rows, verdict  # noqa: E402
+from campaigns.compare import (Comparison, PairComparison, differing_rows,  # noqa: E402
+                               table_rows, verdict)
 from campaigns.compare_align import PATH_WINDOW_M  # noqa: E402
 from campaigns.compare_align import deviation_profile  # noqa: E402
 from campaigns.flight_log import atomic_write_text  # noqa: E402
@@ -123,6 +125,8 @@ def report_markdown(comparison: Comparison, figures: dict[int, str]) -> str:
                 if cells[5] == "FAIL":
                     cells = [f"**{c}**" if c else c for c in cells]
                 lines.append("| " + " | ".join(cells) + " |")
+        if not pair.passed and differing_rows(pair):
+            lines += ["", "```", *differing_rows(pair), "```"]
         if pair.index in figures:
             lines += ["", f"![run {pair.index}]({figures[pair.index]})"]
     return "\n".join(lines) + "\n"

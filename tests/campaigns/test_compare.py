@@ -366,6 +366,8 @@ def test_report_writes_markdown_and_figures(campaign, tmp_path, capsys):
     assert code == 1
     text = (report / "report.md").read_text()
     assert "## Run 1" in text and "**out of tolerance**" in text and "**FAIL**" in text
+    assert "run 1: rows at the largest deviation aligned by path" in text
+    assert "run 0: rows" not in text
     for index in range(RUNS):
         png = report / f"run_{index:03d}.png"
         assert png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
