@@ -106,7 +106,9 @@ def comparison_table(result: dict) -> str:
         lines.append(f"| {label} | " + " | ".join(
             _fmt(v * scale if isinstance(v, float) else v, spec) for v in values) + " |")
 
-    line("status", "status", "s")
+    lines.append("| status | " + " | ".join(
+        rows[n]["status"] + (f": {rows[n]['reason']}" if rows[n].get("reason") else "")
+        for n in names) + " |")
     line("simulated time [s]", "sim_time_s", ".1f")
     line("wall time [s]", "wall_time_s", ".1f")
     line("wall / simulated time [%]", "wall_per_sim", ".2f", 100.0)
