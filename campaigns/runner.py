@@ -33,7 +33,7 @@ class FaultInjection:
     """A deliberately broken run, for tests of failure handling only.
 
     ``kind = "diverge"``: run ``run_index`` flies with its autopilot replaced by a full
-    nose-up elevator and idle throttle, so the plant stalls and departs and raises its own
+    +0.2 elevator, +0.2 aileron and idle throttle, so the plant departs and raises its own
     divergence error.
     """
 

@@ -159,7 +159,7 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
     spec : RunSpec
         The run's drawn parameters.
     fault : str, optional
-        ``"diverge"`` replaces the autopilot by full nose-up elevator, full aileron and idle
+        ``"diverge"`` replaces the autopilot by +0.2 elevator, +0.2 aileron (full) and idle
         throttle (tests of failure handling only): the plant departs and raises.
     observer : callable, optional
         Called as ``observer(state, reference, output, phi_ref_rad)`` at every log row
