@@ -32,7 +32,7 @@ __all__ = ["FaultInjection", "TelemetryRequest", "RunOutcome", "execute_run", "r
 class FaultInjection:
     """A deliberately broken run, for tests of failure handling only.
 
-    ``kind = "diverge"``: run ``run_index`` flies with its autopilot replaced by a full
+    ``kind = "diverge"``: run ``run_index`` flies with its autopilot replaced by a fixed
     +0.2 elevator, +0.2 aileron and idle throttle, so the plant departs and raises its own
     divergence error.
     """
