@@ -117,6 +117,7 @@ class _PiqpBackend:
         s.eps_abs = 1e-11
         s.eps_rel = 1e-12
         s.max_iter = 100
+        s.num_threads = 1        # one core: the SIL loop and its neighbours share the machine
         self.qp = qp
         self._first = True
 
