@@ -74,6 +74,10 @@ def main(argv=None) -> int:
         "interpolation_error": design.info.get("interpolation_error"),
         "linearization_time_s": design.info.get("linearization_time_s"),
     }
+    for name in ("longitudinal", "lateral"):
+        if not record[name]["feasible_at_trim"]:
+            sys.stderr.write(f"design_smpc: warning: {name} QP is infeasible at trim (the sampled "
+                             "tightened sets are empty for this noise); every step will fall back\n")
     if args.json:
         print(json.dumps(record, indent=2))
     else:
