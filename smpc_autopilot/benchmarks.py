@@ -39,15 +39,19 @@ def _replay(loop, dx_seq: np.ndarray) -> dict:
     for backend in ("piqp", "daqp"):
         qp = LoopQP(loop, backend)
         qp.solve(dx_seq[0])                     # setup outside the timed sequence
-        times, iters, fails, vs = [], [], 0, []
+        times, cpu, iters, fails, vs = [], [], [], 0, []
         for dx in dx_seq:
+            c0 = time.thread_time()
             s = qp.solve(dx)
+            cpu.append(time.thread_time() - c0)   # not inflated by other processes
             times.append(s.solve_time_s)
             iters.append(s.iterations)
             fails += int(not s.ok)
             vs.append(s.v if s.ok else np.full(qp.nv, np.nan))
+        cs = _stats(np.array(cpu))
         out[backend] = {**_stats(np.array(times)), "iterations_median": float(np.median(iters)),
-                        "not_solved": fails}
+                        "not_solved": fails, "thread_cpu_median_ms": cs["median_ms"],
+                        "thread_cpu_p99_ms": cs["p99_ms"]}
         sols[backend] = np.array(vs)
     d = np.abs(sols["piqp"] - sols["daqp"])
     out["max_abs_v_difference"] = float(np.nanmax(d)) if np.any(np.isfinite(d)) else None
@@ -278,6 +282,11 @@ def format_benchmarks(r: dict) -> str:
                      f"p99 {on['daqp']['p99_ms']:.3f} ms | ratio piqp/DAQP "
                      f"{on['ratio_piqp_over_daqp_median']:.2f} (median) "
                      f"{on['ratio_piqp_over_daqp_p99']:.2f} (p99) | max |dv| {on['max_abs_v_difference']}")
+        lines.append(f"    thread CPU time (immune to other processes): piqp median "
+                     f"{on['piqp']['thread_cpu_median_ms']:.3f} p99 {on['piqp']['thread_cpu_p99_ms']:.3f} ms"
+                     f" | DAQP median {on['daqp']['thread_cpu_median_ms']:.3f} p99 "
+                     f"{on['daqp']['thread_cpu_p99_ms']:.3f} ms; not solved piqp "
+                     f"{on['piqp']['not_solved']} DAQP {on['daqp']['not_solved']}")
         for mode, c in r["closed_loop"][name].items():
             viol = ", ".join(f"{k} {v:.4f} [{c['violation_ci99'][k][0]:.4f},{c['violation_ci99'][k][1]:.4f}]"
                              for k, v in c["violation_rate"].items())
