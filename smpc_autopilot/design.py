@@ -37,16 +37,17 @@ from .settings import SMPCSettings
 from .tightening import (ConstraintSpec, first_step_input_rows, first_step_robust_rows,
                          sampled_groups)
 from .uncertainty import UncertainModel, build_uncertain_models, interpolation_error
+from .trim_schedule import TrimSchedule, trim_schedule_from_provider
 
 __all__ = ["LoopDesign", "SMPCDesign", "design_smpc", "design_loop", "default_models_provider",
            "DEFAULT_CACHE_DIR", "loop_limits"]
 
 DEFAULT_CACHE_DIR = Path(".cache/smpc")
 _OFFLINE_MODULES = ("settings.py", "uncertainty.py", "gain.py", "cost.py", "sampling.py",
-                    "tightening.py", "reduction.py", "design.py")
+                    "tightening.py", "reduction.py", "design.py", "trim_schedule.py")
 _ARRAYS = ("K", "P", "P_expected", "S", "G_v", "G_t", "G_x", "G_ax", "h", "v_lo", "v_hi",
            "dx_domain", "x_trim", "u_trim", "u_min", "u_max", "state_box", "spectral_radii",
-           "A_grid", "B_grid", "lyap_vertex_max")
+           "A_grid", "B_grid", "lyap_vertex_max", "G_u")
 
 
 @dataclass(frozen=True)
@@ -79,6 +80,9 @@ class LoopDesign:
         max eig(Q + K'RK + A_cl,g' P A_cl,g - P) per grid model (<= 0).
     info : dict
         Counts, times, samples, feasibility; JSON-serializable.
+    G_u : ndarray (rows, m)
+        Each row's sign on each input's limit (+1 upper, -1 lower, 0 a state row): a trim
+        offset du_trim moves the right-hand side by ``- G_u du_trim``.
     """
 
     name: str
@@ -108,6 +112,7 @@ class LoopDesign:
     B_grid: np.ndarray
     lyap_vertex_max: np.ndarray
     info: dict = field(default_factory=dict)
+    G_u: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -121,9 +126,10 @@ class LoopDesign:
     def spectral_radius_max(self) -> float:
         return float(np.max(self.spectral_radii))
 
-    def rhs(self, dx: np.ndarray) -> np.ndarray:
-        """h - G_x dx - G_ax |dx|."""
-        return self.h - self.G_x @ dx - self.G_ax @ np.abs(dx)
+    def rhs(self, dx: np.ndarray, du_trim: np.ndarray | None = None) -> np.ndarray:
+        """h - G_x dx - G_ax |dx| (- G_u du_trim with a scheduled trim offset)."""
+        r = self.h - self.G_x @ dx - self.G_ax @ np.abs(dx)
+        return r if du_trim is None else r - self.G_u @ du_trim
 
     def summary(self) -> dict:
         """The CLI's per-loop record."""
@@ -151,6 +157,7 @@ class SMPCDesign:
     cache_hit: bool
     key: str
     info: dict = field(default_factory=dict)
+    trim_schedule: TrimSchedule | None = None
 
     @property
     def period_s(self) -> float:
@@ -311,12 +318,13 @@ def design_loop(model: UncertainModel, settings: SMPCSettings, rng: np.random.Ge
     dx_domain = settings.domain_box_factor * box
     zlo = np.concatenate([-dx_domain, -v_box])
     zhi = np.concatenate([dx_domain, v_box])
-    rows_v, rows_t, rows_x, rows_ax, rhs, kinds = [], [], [], [], [], []
+    rows_v, rows_t, rows_x, rows_ax, rhs, kinds, rows_u = [], [], [], [], [], [], []
     counts: dict[str, dict[str, int]] = {}
     n_sampled = 0
     empty_groups = 0
 
-    def add(kind, a, bval, ax=None, at=None):
+    def add(kind, a, bval, ax=None, at=None, gu=None):
+        rows_u.append(np.zeros(m) if gu is None else gu)
         rows_x.append(a[:n])
         rows_v.append(a[n:])
         rows_ax.append(np.zeros(n) if ax is None else ax)
@@ -327,12 +335,13 @@ def design_loop(model: UncertainModel, settings: SMPCSettings, rng: np.random.Ge
     for grp in sampled_groups(model, K, samples, spec, T):
         key = grp.kind
         c = counts.setdefault(key, {"before": 0, "after": 0})
-        for A, b in grp.one_sided():
+        for side, (A, b) in zip((1.0, -1.0), grp.one_sided()):
             c["before"] += len(b)
             n_sampled += len(b)
+            gu = input_sign_row(grp.kind, grp.index, side, m)
             if settings.reduction_method == "compress":
                 row = compress(A, b, n)
-                add(key, row.a, row.beta, ax=row.dabs_x, at=row.dabs_v)
+                add(key, row.a, row.beta, ax=row.dabs_x, at=row.dabs_v, gu=gu)
                 c["after"] += 1
             else:
                 d_eff = n + min(grp.step, T) * m
@@ -342,15 +351,15 @@ def design_loop(model: UncertainModel, settings: SMPCSettings, rng: np.random.Ge
                     empty_groups += 1
                     keep = np.array([int(np.argmin(b))])
                 for i in keep:
-                    add(key, A[i], float(b[i]))
+                    add(key, A[i], float(b[i]), gu=gu)
                 c["after"] += len(keep)
     t_samp = time.perf_counter()
 
     # exact first-step input rows
     A0, b0 = first_step_input_rows(K, spec, T)
     counts["first_step_input"] = {"before": len(b0), "after": len(b0)}
-    for a, bval in zip(A0, b0):
-        add("first_step_input", a, float(bval))
+    for a, bval, gu in zip(A0, b0, np.vstack([np.eye(m), -np.eye(m)])):
+        add("first_step_input", a, float(bval), gu=gu)
     # first-step robust set D_R into a box C on which the whole QP is feasible
     G_v0, G_t0 = np.array(rows_v), np.array(rows_t)
     G_x0, G_ax0, h0 = np.array(rows_x), np.array(rows_ax), np.array(rhs)
@@ -386,12 +395,14 @@ def design_loop(model: UncertainModel, settings: SMPCSettings, rng: np.random.Ge
 
     G_v, G_t = np.array(rows_v), np.array(rows_t)
     G_x, G_ax, h = np.array(rows_x), np.array(rows_ax), np.array(rhs)
+    G_u = np.array(rows_u)
     kinds_arr = np.array(kinds)
     rows_before_final = len(h)
     if settings.final_redundancy_removal:
         keep = _final_reduction(G_x, G_ax, G_v, G_t, h, dx_domain, v_box,
                                 protect=kinds_arr == "first_step_input")
         G_v, G_t, G_x, G_ax, h = G_v[keep], G_t[keep], G_x[keep], G_ax[keep], h[keep]
+        G_u = G_u[keep]
         kinds_arr = kinds_arr[keep]
         for key in counts:
             counts[key]["after"] = int(np.sum(kinds_arr == key))
@@ -425,7 +436,15 @@ def design_loop(model: UncertainModel, settings: SMPCSettings, rng: np.random.Ge
         horizon_steps=T, x_trim=model.x_trim, u_trim=model.u_trim, u_min=u_min, u_max=u_max,
         state_box=box, K=K, P=P, P_expected=P_exp, S=S, G_v=G_v, G_t=G_t, G_x=G_x, G_ax=G_ax,
         h=h, v_lo=-v_box, v_hi=v_box, dx_domain=dx_domain, spectral_radii=gain.spectral_radii,
-        A_grid=model.A_grid, B_grid=model.B_grid, lyap_vertex_max=lyap_vert, info=info)
+        A_grid=model.A_grid, B_grid=model.B_grid, lyap_vertex_max=lyap_vert, info=info, G_u=G_u)
+
+
+def input_sign_row(kind: str, index: int, side: float, m: int) -> np.ndarray:
+    """The ``G_u`` row of a sampled row: ``side`` on input ``index`` for input rows."""
+    gu = np.zeros(m)
+    if kind in ("input", "terminal_input"):
+        gu[index] = side
+    return gu
 
 
 # ---------------------------------------------------------------------------- cache
@@ -438,6 +457,10 @@ def _save(path: Path, design: SMPCDesign) -> None:
         meta[loop.name] = {"states": list(loop.states), "inputs": list(loop.inputs),
                            "dt_s": loop.dt_s, "horizon_steps": loop.horizon_steps,
                            "info": loop.info}
+    if design.trim_schedule is not None:
+        arrays["trim_schedule.airspeed_mps"] = design.trim_schedule.airspeed_mps
+        arrays["trim_schedule.x_long"] = design.trim_schedule.x_long
+        arrays["trim_schedule.u_long"] = design.trim_schedule.u_long
     arrays["meta"] = np.array(json.dumps(meta))
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp.npz")
@@ -461,8 +484,13 @@ def _load(path: Path, settings: SMPCSettings, key: str) -> SMPCDesign:
             loops.append(LoopDesign(name=name, states=tuple(lm["states"]),
                                     inputs=tuple(lm["inputs"]), dt_s=lm["dt_s"],
                                     horizon_steps=lm["horizon_steps"], info=lm["info"], **kw))
+        schedule = None
+        if "trim_schedule.airspeed_mps" in data:
+            schedule = TrimSchedule(data["trim_schedule.airspeed_mps"],
+                                    data["trim_schedule.x_long"], data["trim_schedule.u_long"])
     return SMPCDesign(settings=settings, longitudinal=loops[0], lateral=loops[1],
-                      cache_path=path, cache_hit=True, key=key, info=meta["info"])
+                      cache_path=path, cache_hit=True, key=key, info=meta["info"],
+                      trim_schedule=schedule)
 
 
 def design_smpc(settings: SMPCSettings | None = None, models_provider=None,
@@ -502,10 +530,13 @@ def design_smpc(settings: SMPCSettings | None = None, models_provider=None,
     t_interp = time.perf_counter() - t1
     long = design_loop(models[0], settings, rng_long)
     lat = design_loop(models[1], settings, rng_lat)
+    t2 = time.perf_counter()
+    schedule = trim_schedule_from_provider(provider, settings.dt_s)
     info = {"linearization_time_s": t_lin, "interpolation_check_time_s": t_interp,
             "interpolation_error": interp, "models_fingerprint": fp,
-            "grid_models": int(models[0].A_grid.shape[0])}
+            "grid_models": int(models[0].A_grid.shape[0]),
+            "trim_schedule_time_s": time.perf_counter() - t2}
     design = SMPCDesign(settings=settings, longitudinal=long, lateral=lat, cache_path=path,
-                        cache_hit=False, key=key, info=info)
+                        cache_hit=False, key=key, info=info, trim_schedule=schedule)
     _save(path, design)
     return design

@@ -18,13 +18,14 @@ import time
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
-from .autopilot import AttitudeReference, AutopilotOutput, ActuatorCommand, LoopController
-from .autopilot import reference_state
+from .autopilot import (SOFT_FALLBACK_LOOPS, AttitudeReference, AutopilotOutput,
+                        loop_controllers, step_both)
 from .cost import expected_cost_matrix
-from .design import LoopDesign, default_models_provider, loop_limits
+from .design import LoopDesign, default_models_provider, input_sign_row, loop_limits
 from .sampling import UncertaintySamples
 from .settings import SMPCSettings
 from .tightening import ConstraintSpec, first_step_input_rows, sampled_groups
+from .trim_schedule import trim_schedule_from_provider
 
 __all__ = ["LQMPCAutopilot", "lqmpc_loop_design", "LQMPC_SAMPLE_TIMES_S"]
 
@@ -55,18 +56,20 @@ def lqmpc_loop_design(name: str, model, settings: SMPCSettings) -> LoopDesign:
     spec = ConstraintSpec(state_box=box, u_lo=u_min - u_trim, u_hi=u_max - u_trim,
                           noise=np.zeros(n))
     samples = UncertaintySamples(s=np.zeros((1, T, 3)), w=np.zeros((1, T, n)))
-    rows, rhs, kinds = [], [], []
+    rows, rhs, kinds, rows_u = [], [], [], []
     for grp in sampled_groups(_NominalModel(A, B), K, samples, spec, T):
         if grp.kind == "terminal_input":
             continue           # classical MPC: no terminal set beyond the state box
-        for a, b in grp.one_sided():
+        for side, (a, b) in zip((1.0, -1.0), grp.one_sided()):
             rows.append(a[0])
             rhs.append(float(b[0]))
             kinds.append(grp.kind)
+            rows_u.append(input_sign_row(grp.kind, grp.index, side, m))
     A0, b0 = first_step_input_rows(K, spec, T)
     rows += list(A0)
     rhs += list(b0)
     kinds += ["first_step_input"] * len(b0)
+    rows_u += list(np.vstack([np.eye(m), -np.eye(m)]))
     Z = np.array(rows)
     # classical MPC: v is free (u = K dx + v); a wide box only keeps the QP bounded
     v_box = np.tile(1e3 * (spec.u_hi - spec.u_lo), T)
@@ -82,7 +85,7 @@ def lqmpc_loop_design(name: str, model, settings: SMPCSettings) -> LoopDesign:
         G_t=np.zeros((len(rhs), T * m)), G_x=Z[:, :n], G_ax=np.zeros((len(rhs), n)),
         h=np.array(rhs), v_lo=-v_box, v_hi=v_box,
         dx_domain=np.full(n, np.inf), spectral_radii=rho, A_grid=A[None], B_grid=B[None],
-        lyap_vertex_max=np.zeros(1), info=info)
+        lyap_vertex_max=np.zeros(1), info=info, G_u=np.array(rows_u))
 
 
 class LQMPCAutopilot:
@@ -101,7 +104,8 @@ class LQMPCAutopilot:
     """
 
     def __init__(self, settings: SMPCSettings | None = None, models_provider=None,
-                 dt_s: float = 0.01, backend: str = "piqp", soft_fallback: bool = True):
+                 dt_s: float = 0.01, backend: str = "piqp",
+                 soft_fallback: bool | tuple = SOFT_FALLBACK_LOOPS):
         if not any(abs(dt_s - t) < 1e-12 for t in LQMPC_SAMPLE_TIMES_S):
             raise ValueError(f"dt_s: expected one of {LQMPC_SAMPLE_TIMES_S}, got {dt_s!r}")
         settings = settings or SMPCSettings()
@@ -111,8 +115,10 @@ class LQMPCAutopilot:
         self.period_s = float(dt_s)
         self.longitudinal = lqmpc_loop_design("longitudinal", lm.longitudinal, settings)
         self.lateral = lqmpc_loop_design("lateral", lm.lateral, settings)
-        self.long = LoopController(self.longitudinal, backend, soft_fallback)
-        self.lat = LoopController(self.lateral, backend, soft_fallback)
+        self.long, self.lat = loop_controllers(self.longitudinal, self.lateral, backend,
+                                               soft_fallback)
+        # the same trim schedule as the SMPC: the comparison is of the controllers
+        self.trim_schedule = trim_schedule_from_provider(provider, dt_s)
 
     @property
     def fallback_counts(self) -> dict:
@@ -120,9 +126,4 @@ class LQMPCAutopilot:
                 "steps": self.long.steps}
 
     def step(self, x_long, x_lat, reference: AttitudeReference) -> AutopilotOutput:
-        L, T = self.longitudinal, self.lateral
-        u_long, rec_long = self.long.step(x_long, reference_state(L.x_trim, L.states, reference))
-        u_lat, rec_lat = self.lat.step(x_lat, reference_state(T.x_trim, T.states, reference))
-        cmd = ActuatorCommand(throttle=float(u_long[0]), elevator=float(u_long[1]),
-                              aileron=float(u_lat[0]))
-        return AutopilotOutput(command=cmd, longitudinal=rec_long, lateral=rec_lat)
+        return step_both(self.long, self.lat, self.trim_schedule, x_long, x_lat, reference)

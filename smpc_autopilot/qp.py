@@ -69,6 +69,8 @@ class LoopQP:
         self._Gx = np.asarray(design.G_x, float)
         self._Gax = np.asarray(design.G_ax, float)
         self._has_abs = bool(np.any(self._Gax != 0.0))
+        g_u = getattr(design, "G_u", None)
+        self._Gu = None if g_u is None else np.asarray(g_u, float)
         self._extra = np.zeros(self.G.shape[0] - self.m_design)
         lo = np.asarray(design.v_lo, float)
         hi = np.asarray(design.v_hi, float)
@@ -86,17 +88,21 @@ class LoopQP:
         c[:self.nv] = self._Sxv2 @ dx
         return c
 
-    def rhs(self, dx: np.ndarray) -> np.ndarray:
+    def rhs(self, dx: np.ndarray, du_trim: np.ndarray | None = None) -> np.ndarray:
         r = self._h - self._Gx @ dx
         if self._has_abs:
             r = r - self._Gax @ np.abs(dx)
+        if du_trim is not None and self._Gu is not None:
+            r = r - self._Gu @ du_trim  # input limits about a scheduled trim
         return np.concatenate([r, self._extra]) if self._extra.size else r
 
-    def solve(self, dx: np.ndarray) -> QPSolution:
-        """Build c(dx), h(dx) and solve; the time covers build + update + solve."""
+    def solve(self, dx: np.ndarray, du_trim: np.ndarray | None = None) -> QPSolution:
+        """Build c(dx), h(dx) and solve; the time covers build + update + solve.
+
+        ``du_trim`` is the scheduled trim input minus the design trim (None: none)."""
         t0 = time.perf_counter()
         c = self.linear_term(dx)
-        h = self.rhs(dx)
+        h = self.rhs(dx, du_trim)
         x, status, ok, it = self.backend.solve(c, h)
         dt = time.perf_counter() - t0
         v = x[:self.nv].copy() if x is not None else np.zeros(self.nv)
