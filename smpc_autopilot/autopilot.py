@@ -70,12 +70,29 @@ class AutopilotOutput:
     lateral: LoopStepRecord
 
 
-def reference_state(x_trim: np.ndarray, states: tuple, reference: AttitudeReference
-                    ) -> np.ndarray:
-    """Trim state with u_ref, h_ref, phi_ref in place of the states of those names."""
+G_MPS2 = 9.80665
+
+
+def reference_state(x_trim: np.ndarray, states: tuple, reference: AttitudeReference,
+                    phi_rate_ref_radps: float = 0.0) -> np.ndarray:
+    """Trim state with u_ref, h_ref, phi_ref in place of the states of those names, and the
+    body rates of the coordinated turn that the bank reference flies:
+
+    .. math::
+
+        \omega = \frac{g \tan\phi_{ref}}{u_{ref}}, \qquad
+        p_{ref} = \dot\phi_{ref}, \qquad
+        q_{ref} = \omega \sin\phi_{ref}, \qquad r_{ref} = \omega \cos\phi_{ref}
+
+    (all zero wings level), so that rolling into and flying a turn at the commanded bank
+    is no deviation.
+    """
     r = np.array(x_trim, dtype=float)
+    phi = reference.phi_ref_rad
+    omega = G_MPS2 * np.tan(phi) / max(reference.u_ref_mps, 1.0)
     for name, val in (("u", reference.u_ref_mps), ("h", reference.h_ref_m),
-                      ("phi", reference.phi_ref_rad)):
+                      ("phi", phi), ("p", phi_rate_ref_radps),
+                      ("q", omega * np.sin(phi)), ("r", omega * np.cos(phi))):
         if name in states:
             r[states.index(name)] = val
     return r
@@ -199,20 +216,25 @@ class SMPCAutopilot:
 
     def step(self, x_long, x_lat, reference: AttitudeReference) -> AutopilotOutput:
         """One 0.1 s step; x_long = [u, alpha, theta, q, h], x_lat = [v, p, r, phi] (SI)."""
-        return step_both(self.long, self.lat, self.design.trim_schedule, x_long, x_lat,
-                         reference)
+        return step_both(self, self.design.trim_schedule, x_long, x_lat, reference)
 
 
-def step_both(long: LoopController, lat: LoopController, schedule, x_long, x_lat,
-              reference: AttitudeReference) -> AutopilotOutput:
-    """Both loops' step, the longitudinal one about the trim scheduled at ``u_ref``."""
+def step_both(autopilot, schedule, x_long, x_lat, reference: AttitudeReference
+              ) -> AutopilotOutput:
+    """Both loops' step (``autopilot.long``, ``autopilot.lat``), the longitudinal one about
+    the trim scheduled at ``u_ref``; the roll-rate reference is the bank reference's change
+    since the previous step."""
+    long, lat = autopilot.long, autopilot.lat
     L, T = long.loop, lat.loop
+    previous = getattr(autopilot, "_phi_ref_previous", None)
+    phi_rate = 0.0 if previous is None else (reference.phi_ref_rad - previous) / L.dt_s
+    autopilot._phi_ref_previous = reference.phi_ref_rad
     if schedule is None:
         x_trim, u_trim = L.x_trim, None
     else:
         x_trim, u_trim = schedule.at(reference.u_ref_mps)
     u_long, rec_long = long.step(x_long, reference_state(x_trim, L.states, reference), u_trim)
-    u_lat, rec_lat = lat.step(x_lat, reference_state(T.x_trim, T.states, reference))
+    u_lat, rec_lat = lat.step(x_lat, reference_state(T.x_trim, T.states, reference, phi_rate))
     cmd = ActuatorCommand(throttle=float(u_long[0]), elevator=float(u_long[1]),
                           aileron=float(u_lat[0]))
     return AutopilotOutput(command=cmd, longitudinal=rec_long, lateral=rec_lat)

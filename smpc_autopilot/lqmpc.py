@@ -126,4 +126,4 @@ class LQMPCAutopilot:
                 "steps": self.long.steps}
 
     def step(self, x_long, x_lat, reference: AttitudeReference) -> AutopilotOutput:
-        return step_both(self.long, self.lat, self.trim_schedule, x_long, x_lat, reference)
+        return step_both(self, self.trim_schedule, x_long, x_lat, reference)

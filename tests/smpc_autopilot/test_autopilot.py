@@ -3,12 +3,18 @@ import numpy as np
 from smpc_autopilot.autopilot import AttitudeReference, SMPCAutopilot, reference_state
 
 
-def test_reference_state_replaces_u_h_phi():
+def test_reference_state_replaces_u_h_phi_and_carries_the_turn_rates():
+    # a coordinated turn at 0.2 rad bank and 14 m/s: omega = g tan(phi) / V
+    omega = 9.80665 * np.tan(0.2) / 14.0
     r = reference_state(np.array([13.0, 0.1, 0.1, 0.0, 100.0]), ("u", "alpha", "theta", "q", "h"),
                         AttitudeReference(14.0, 120.0, 0.2))
-    assert np.array_equal(r, [14.0, 0.1, 0.1, 0.0, 120.0])
-    r = reference_state(np.zeros(4), ("v", "p", "r", "phi"), AttitudeReference(14.0, 120.0, 0.2))
-    assert np.array_equal(r, [0, 0, 0, 0.2])
+    np.testing.assert_allclose(r, [14.0, 0.1, 0.1, omega * np.sin(0.2), 120.0], rtol=1e-12)
+    r = reference_state(np.zeros(4), ("v", "p", "r", "phi"), AttitudeReference(14.0, 120.0, 0.2),
+                        phi_rate_ref_radps=0.05)
+    np.testing.assert_allclose(r, [0, 0.05, omega * np.cos(0.2), 0.2], rtol=1e-12)
+    # wings level: no rates
+    r = reference_state(np.zeros(4), ("v", "p", "r", "phi"), AttitudeReference(14.0, 120.0, 0.0))
+    assert np.array_equal(r, [0, 0, 0, 0])
 
 
 def test_step_at_trim_returns_trim_and_records(small_design):
