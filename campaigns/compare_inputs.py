@@ -142,20 +142,21 @@ def _load_settings(path: Path, label: str) -> CampaignSettings:
 
 
 def _find_mission(settings: CampaignSettings, folder: Path) -> Path | None:
-    """The mission file of a campaign: ``mission_path`` if it exists, else one of the named
-    missions, else a file of that name in the campaign folder, next to it, or in a
-    ``missions/`` folder next to it (references moved to another checkout)."""
+    """The mission file of a campaign: a file of ``mission_path``'s name in the campaign
+    folder, in a ``missions/`` folder next to it, or next to it (references travel with
+    their missions: another checkout's absolute path must not win), else ``mission_path``
+    itself if it exists, else the named mission of that scenario."""
     from campaigns.scenarios import MISSIONS
 
     given = Path(settings.mission_path)
+    for candidate in (folder / given.name, folder.parent / "missions" / given.name,
+                      folder.parent / given.name):
+        if candidate.is_file():
+            return candidate
     if given.is_file():
         return given
     if settings.scenario in MISSIONS and MISSIONS[settings.scenario].is_file():
         return MISSIONS[settings.scenario]
-    for candidate in (folder / given.name, folder.parent / given.name,
-                      folder.parent / "missions" / given.name):
-        if candidate.is_file():
-            return candidate
     return None
 
 
