@@ -18,6 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from aircraft.cli import OneLineParser, fail, positive_float
+
 __all__ = ["TelemetryObserver", "main"]
 
 _BATTERY_ENERGY_J = 5.0 * 3600.0 * 7.4
@@ -84,42 +86,22 @@ class TelemetryObserver:
         self.samples += 1
 
 
-def _fail(message: str, code: int = 2):
-    print(" ".join(message.split()), file=sys.stderr)
-    raise SystemExit(code)
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:
-        _fail(f"campaigns.fly: {message}")
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="python -m campaigns.fly", description=__doc__,
-                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = OneLineParser(prog="campaigns.fly", description=__doc__,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--mavlink", required=True, metavar="URL",
                         help="pymavlink connection: udpout:HOST:PORT, udpin:HOST:PORT, tcp:HOST:PORT")
     parser.add_argument("--scenario", help="landslide, paddy, urban or a mission file; "
                         "omitted: wait for a mission upload")
     pace = parser.add_mutually_exclusive_group()
     pace.add_argument("--realtime", action="store_true", help="wall clock = sim time (default)")
-    pace.add_argument("--speedup", type=_positive, default=1.0, help="sim seconds per wall second")
+    pace.add_argument("--speedup", type=positive_float, default=1.0, help="sim seconds per wall second")
     parser.add_argument("--controller", choices=("smpc", "lqmpc"), default="smpc")
     parser.add_argument("--seed", type=int, default=0, help="turbulence seed of the flight")
     parser.add_argument("--wind", type=float, default=0.0, help="steady wind, m/s (0)")
     parser.add_argument("--max-sim-time", type=float, default=0.0,
                         help="stop after this many simulated seconds (0: mission end)")
-    parser.add_argument("--wait-timeout", type=_positive, default=600.0,
+    parser.add_argument("--wait-timeout", type=positive_float, default=600.0,
                         help="seconds to wait for a mission upload (600)")
     return parser
 
@@ -142,11 +124,11 @@ def _wait_for_upload(link, timeout_s: float):
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.seed < 0:
-        _fail("campaigns.fly: --seed must be >= 0")
+        fail("campaigns.fly: --seed must be >= 0")
     if not (math.isfinite(args.max_sim_time) and args.max_sim_time >= 0):
-        _fail("campaigns.fly: --max-sim-time must be >= 0")
+        fail("campaigns.fly: --max-sim-time must be >= 0")
     if not (math.isfinite(args.wind) and abs(args.wind) <= 20):
-        _fail("campaigns.fly: --wind must be within +-20 m/s")
+        fail("campaigns.fly: --wind must be within +-20 m/s")
     speedup = 1.0 if args.realtime else args.speedup
 
     from campaigns.montecarlo import RunSpec
@@ -162,7 +144,7 @@ def main(argv: list[str] | None = None) -> int:
             scenario = resolve_scenario(args.scenario)
             mission = mission_for(str(scenario.path))
         except (ScenarioError, MissionFileError, OSError) as error:
-            _fail(f"campaigns.fly: {error}")
+            fail(f"campaigns.fly: {error}")
         wind_to_deg = scenario.wind_to_deg
     guidance = guidance_settings_for(13.5)
     parameters = ParameterTable.for_guidance(guidance.proximity_radius_m, guidance.airspeed_mps,
@@ -171,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         link = VehicleLink(args.mavlink, mission, parameters)
     except Exception as error:  # pymavlink raises bare exceptions for bad URLs
-        _fail(f"campaigns.fly: cannot open --mavlink {args.mavlink}: {error}")
+        fail(f"campaigns.fly: cannot open --mavlink {args.mavlink}: {error}")
 
     with tempfile.TemporaryDirectory(prefix="mh850-fly-") as tmp:
         if mission is None:
