@@ -6,7 +6,8 @@ import argparse
 import math
 import sys
 
-__all__ = ["OneLineParser", "positive_float", "scale_factor", "fail"]
+__all__ = ["OneLineParser", "RaisingParser", "UsageError", "positive_float", "scale_factor",
+           "fail"]
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -14,6 +15,18 @@ class OneLineParser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # noqa: D102 - argparse's hook
         fail(f"{self.prog}: {message}")
+
+
+class UsageError(Exception):
+    """Bad command line or input: the CLI reports it as one line and exits 2."""
+
+
+class RaisingParser(argparse.ArgumentParser):
+    """``argparse`` that raises :class:`UsageError` (one line, no usage block) instead of
+    exiting, for CLIs that validate more before they report."""
+
+    def error(self, message: str) -> None:  # noqa: D102 - argparse's hook
+        raise UsageError(message)
 
 
 def fail(message: str, code: int = 2) -> None:

@@ -351,13 +351,8 @@ def verdict(comparison: Comparison) -> str:
 
 # ---------------------------------------------------------------------------- CLI
 
-class UsageError(Exception):
-    """Bad command line: one line, exit 2."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, no usage block
-        raise UsageError(message)
+from aircraft.cli import RaisingParser as _Parser  # noqa: E402
+from aircraft.cli import UsageError  # noqa: E402,F401 - raised for bad input, exit 2
 
 
 def build_parser() -> argparse.ArgumentParser:

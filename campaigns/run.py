@@ -24,13 +24,8 @@ PROG = "campaigns.run"
 _MAVLINK_SCHEMES = ("udpout:", "udpin:", "udp:", "udpbcast:", "tcp:", "tcpin:")
 
 
-class UsageError(Exception):
-    """Bad input: reported as one line, exit 2."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, no usage block
-        raise UsageError(message)
+from aircraft.cli import RaisingParser as _Parser  # noqa: E402
+from aircraft.cli import UsageError  # noqa: E402,F401 - raised for bad input, exit 2
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -34,13 +34,8 @@ from campaigns.settings import SettingsError
 PROG = "ci_flight_regression.py"
 
 
-class UsageError(Exception):
-    """Bad command line or references: one line, exit 2."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:
-        raise UsageError(message)
+from aircraft.cli import RaisingParser as _Parser  # noqa: E402
+from aircraft.cli import UsageError  # noqa: E402,F401 - raised for bad input, exit 2
 
 
 def _parse(argv):

@@ -36,13 +36,8 @@ from campaigns.compare_tolerances import Tolerances
 PROG = "regenerate_references.py"
 
 
-class UsageError(Exception):
-    """Bad command line: one line, exit 2."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:
-        raise UsageError(message)
+from aircraft.cli import RaisingParser as _Parser  # noqa: E402
+from aircraft.cli import UsageError  # noqa: E402,F401 - raised for bad input, exit 2
 
 
 def _parse(argv):
