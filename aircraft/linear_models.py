@@ -35,6 +35,7 @@ __all__ = [
     "NOMINAL_AIRSPEED_MPS",
     "NOMINAL_ALTITUDE_M",
     "linearize",
+    "zero_order_hold",
 ]
 
 NOMINAL_AIRSPEED_MPS = 13.5
@@ -130,7 +131,7 @@ def _jacobian(f, x0: np.ndarray, steps: np.ndarray) -> np.ndarray:
     return np.column_stack(columns)
 
 
-def _discretize(a: np.ndarray, b: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+def zero_order_hold(a: np.ndarray, b: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
     """Zero-order hold: ``expm([[A, B], [0, 0]] dt)``."""
     n, m = b.shape
     block = np.zeros((n + m, n + m))
@@ -194,7 +195,7 @@ def linearize(mass_scale: float = 1.0, speed_scale: float = 1.0, inertia_scale: 
 
     def model(jac, n, states, state_units, inputs, input_units, x_trim, u_trim):
         a_c, b_c = jac[:, :n], jac[:, n:]
-        a_d, b_d = _discretize(a_c, b_c, dt_s)
+        a_d, b_d = zero_order_hold(a_c, b_c, dt_s)
         return DiscreteLinearModel(
             A=_frozen(a_d), B=_frozen(b_d), dt_s=dt_s, states=states,
             state_units=state_units, inputs=inputs, input_units=input_units,

@@ -12,7 +12,7 @@ import hashlib
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
+from aircraft.linear_models import zero_order_hold
 
 G = 9.80665
 
@@ -34,15 +34,6 @@ class DiscreteLinearModel:
 class LinearModels:
     longitudinal: DiscreteLinearModel
     lateral: DiscreteLinearModel
-
-
-def _c2d(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    n, m = b.shape
-    big = np.zeros((n + m, n + m))
-    big[:n, :n] = a
-    big[:n, n:] = b
-    e = expm(big * dt)
-    return e[:n, :n], e[:n, n:]
 
 
 def synthetic_linearize(mass_scale: float = 1.0, speed_scale: float = 1.0,
@@ -103,8 +94,8 @@ def synthetic_linearize(mass_scale: float = 1.0, speed_scale: float = 1.0,
         [0.0, 1.0, np.tan(alpha0), 0.0],
     ])
     b_lat = np.array([[0.0], [Lda], [Nda], [0.0]])
-    Al, Bl = _c2d(a_long, b_long, dt_s)
-    At, Bt = _c2d(a_lat, b_lat, dt_s)
+    Al, Bl = zero_order_hold(a_long, b_long, dt_s)
+    At, Bt = zero_order_hold(a_lat, b_lat, dt_s)
     long = DiscreteLinearModel(
         A=Al, B=Bl, dt_s=dt_s, states=("u", "alpha", "theta", "q", "h"),
         state_units=("m/s", "rad", "rad", "rad/s", "m"), inputs=("throttle", "elevator"),
