@@ -19,6 +19,11 @@ __all__ = ["COLUMNS", "TIMING_COLUMNS", "FlightLog", "atomic_write_text", "read_
 
 #: Column names, in file order. ``d*`` columns are the state deviations the autopilot
 #: regulates (state minus the reference state), the quantities bounded by Table III.
+#: ``loop_long_kind`` and ``loop_lat_kind``: what served each loop's last step at or before
+#: the row, 0 hard QP, 1 soft QP, 2 linear feedback, -1 no autopilot
+#: (:mod:`campaigns.loop_steps`; counts over all steps are in the run record, not here).
+#: ``qp_solves`` and ``fallbacks`` count the autopilot steps (and the loop steps served by
+#: a fallback) since the previous row.
 COLUMNS: tuple[str, ...] = (
     "time_s",
     "north_m", "east_m", "h_m", "lat_deg", "lon_deg",
@@ -34,6 +39,7 @@ COLUMNS: tuple[str, ...] = (
     "battery_soc_pct", "battery_current_a", "battery_voltage_v",
     "qp_long_status", "qp_long_iterations", "qp_long_solve_s",
     "qp_lat_status", "qp_lat_iterations", "qp_lat_solve_s",
+    "loop_long_kind", "loop_lat_kind",
     "qp_solves", "fallbacks", "compute_s", "wall_s",
 )
 
@@ -43,7 +49,8 @@ TIMING_COLUMNS: tuple[str, ...] = ("qp_long_solve_s", "qp_lat_solve_s", "compute
 _INTEGER_COLUMNS = frozenset({"active_waypoint", "leg_index", "phase", "waypoints_reached",
                               "mission_done",
                               "qp_long_status", "qp_long_iterations", "qp_lat_status",
-                              "qp_lat_iterations", "qp_solves", "fallbacks"})
+                              "qp_lat_iterations", "loop_long_kind", "loop_lat_kind",
+                              "qp_solves", "fallbacks"})
 
 
 @dataclass(frozen=True)

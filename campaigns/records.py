@@ -1,9 +1,15 @@
 """Run records (``OUT/runs/run_NNN.json``) and the campaign summary (``OUT/summary.json``).
 
 A run's record holds its drawn parameters, its status (``completed`` or ``failed`` with a
-``reason``), its wall time and the metrics of its log. The summary is derived from the run
-records on disk only, so it can be rebuilt at any time (``summarize(out_dir)``): nothing in it
-lives only in the memory of the process that ran the campaign.
+``reason``), its wall time, the metrics of its log and the facts of its flight, among them
+``loop_steps``: every autopilot step of each loop counted by what served it
+(:mod:`campaigns.loop_steps`),
+``{"longitudinal": {"hard": N, "soft": N, "feedback": N}, "lateral": {...}}``. A failed run
+has the counts of the steps it flew before it failed (all zero when no autopilot flew);
+``null`` when they are not known (its worker died, or the record predates the count). The
+summary is derived from the run records on disk only, so it can be rebuilt at any time
+(``summarize(out_dir)``): nothing in it lives only in the memory of the process that ran the
+campaign.
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from campaigns.flight_log import atomic_write_text
+from campaigns import loop_steps
 from campaigns.metrics import DEVIATION_BOUNDS, RunMetrics
 from campaigns.montecarlo import RunSpec
 from campaigns.settings import CampaignSettings
@@ -55,6 +62,9 @@ class RunRecord:
         Wall-clock time of the flight in its worker, s.
     metrics : RunMetrics or None
         Metrics of the log (of the part flown, for a failed run); None if nothing was flown.
+    extra : dict
+        Facts of the flight written at the record's top level (``loop_steps``, trim, time
+        cap; see :class:`campaigns.sil.Flight`).
     """
 
     spec: RunSpec
@@ -127,13 +137,19 @@ def summarize(out_dir: str | Path, settings: CampaignSettings) -> dict:
     ``aggregate`` summarizes the completed runs: count of completed and failed runs, and
     mean / median / min / max of each scalar metric; ``violation_fraction`` pools the samples of all
     completed runs (share of all their samples outside each bound), and
-    ``violation_fraction_max`` is the worst run's share.
+    ``violation_fraction_max`` is the worst run's share. ``loop_steps`` pools the loop steps
+    by kind of the completed runs that have counts, and ``loop_step_shares`` gives each
+    kind's fraction of all steps of its loop (``{"longitudinal": {"hard": 0.97, "soft": 0.0,
+    "feedback": 0.03}, "lateral": {...}}``; null for a loop without steps).
+
+    Every run in ``runs`` has a ``loop_steps`` entry (null when its record has none).
     """
     runs = []
     for index in range(settings.runs):
         record = read_record(run_paths(out_dir, index)[1])
         if record is None:
             record = {"index": index, "status": "missing", "reason": "no run record"}
+        record.setdefault("loop_steps", None)
         runs.append(record)
     completed = [r for r in runs if r.get("status") == COMPLETED]
     aggregate: dict = {
@@ -157,6 +173,9 @@ def summarize(out_dir: str | Path, settings: CampaignSettings) -> dict:
         name: (float(max(r["violation_max"][name] for r in completed)) if completed else None)
         for name in DEVIATION_BOUNDS
     }
+    steps = loop_steps.pooled([r["loop_steps"] for r in completed])
+    aggregate["loop_steps"] = steps
+    aggregate["loop_step_shares"] = loop_steps.shares(steps)
     return _clean({"scenario": settings.scenario, "controller": settings.controller,
                    "controller_dt_s": settings.controller_dt_s, "seed": settings.seed,
                    "mission_path": settings.mission_path, "runs": runs,

@@ -97,7 +97,9 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
         frame = traceback.extract_tb(exc.__traceback__)[-1]
         reason = (f"{type(exc).__name__}: {exc} "
                   f"({Path(frame.filename).name}:{frame.lineno})")
-        return RunOutcome(RunRecord(spec, FAILED, reason, wall, metrics), partial)
+        # the steps flown before the failure; None when the flight did not start its loop
+        extra = {"loop_steps": getattr(exc, "loop_steps", None)}
+        return RunOutcome(RunRecord(spec, FAILED, reason, wall, metrics, extra), partial)
     finally:
         if link is not None:
             link.close()
@@ -197,8 +199,8 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
                     try:
                         outcome = future.result()
                     except Exception as exc:  # noqa: BLE001 - the worker process died
-                        outcome = RunOutcome(RunRecord(spec, FAILED, f"worker died: {exc!r}"),
-                                             None)
+                        outcome = RunOutcome(RunRecord(spec, FAILED, f"worker died: {exc!r}",
+                                                       extra={"loop_steps": None}), None)
                     progress.update(_store(out_dir, outcome))
     finally:
         progress.close()

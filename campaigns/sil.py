@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from campaigns.flight_log import COLUMNS, FlightLog
+from campaigns.loop_steps import NO_AUTOPILOT, LoopStepCounts, kind_code
 from campaigns.montecarlo import RunSpec
 from campaigns.settings import LOG_DT_S, PLANT_DT_S, CampaignSettings
 
@@ -196,6 +197,7 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
     ref = None
     phi_ref = 0.0
     compute, solves, fallbacks = 0.0, 0, 0
+    loop_steps = LoopStepCounts()  # every step, not only those at a log row (LQMPC: 10/row)
     step = plant.step
     perf = time.perf_counter
     wall0 = perf()
@@ -218,6 +220,7 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
                     compute += perf() - t0
                     solves += 1
                     fallbacks += int(out.longitudinal.fallback) + int(out.lateral.fallback)
+                    loop_steps.add(out)
                     command = out.command
                 else:
                     command = _Command(0.0, 0.2, 0.2)
@@ -233,12 +236,14 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
             step(command)
     except Exception as exc:
         exc.partial_log = FlightLog(COLUMNS, data[:rows].copy())
+        exc.loop_steps = loop_steps.to_dict()  # the steps flown before the failure
         raise
     log = FlightLog(COLUMNS, data[:rows].copy())
     return Flight(log, {"time_cap_s": cap,
                         "turn_rate_limit_dps": gsettings.turn_rate_limit_dps,
                         "trim_alpha_deg": math.degrees(plant.trim_result.alpha_rad),
-                        "trim_throttle": plant.trim_result.throttle})
+                        "trim_throttle": plant.trim_result.throttle,
+                        "loop_steps": loop_steps.to_dict()})
 
 
 def _log_row(row, s, ref, phi_ref, command, out, compute, solves, fallbacks, reached,
@@ -267,8 +272,11 @@ def _log_row(row, s, ref, phi_ref, command, out, compute, solves, fallbacks, rea
         row[c["qp_long_status"]:c["qp_lat_solve_s"] + 1] = (
             _status_code(lon.status), lon.iterations, lon.solve_time_s,
             _status_code(lat.status), lat.iterations, lat.solve_time_s)
+        row[c["loop_long_kind"]] = kind_code(lon.fallback_kind)
+        row[c["loop_lat_kind"]] = kind_code(lat.fallback_kind)
     else:
         row[c["qp_long_status"]:c["qp_lat_solve_s"] + 1] = (-1, 0, 0, -1, 0, 0)
+        row[c["loop_long_kind"]] = row[c["loop_lat_kind"]] = NO_AUTOPILOT
     row[c["qp_solves"]:c["wall_s"] + 1] = (solves, fallbacks, compute, wall)
 
 

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from campaigns.flight_log import COLUMNS, TIMING_COLUMNS, read_log
+from campaigns.loop_steps import KIND_CODES, KINDS, LOOPS
 from campaigns.metrics import DEVIATION_BOUNDS
 from campaigns.montecarlo import draw_runs
 from campaigns.run import main
@@ -77,6 +78,27 @@ def _logs_equal_but_timing(a: Path, b: Path) -> None:
         pytest.fail(f"{a.name} differs from {b.name} at (row, column) {first}")
 
 
+def check_loop_steps(run: dict, log, steps_per_row: int) -> None:
+    """``run["loop_steps"]`` has the shape of :mod:`campaigns.loop_steps`, counts every
+    autopilot step of each loop once (the log's ``qp_solves`` summed) and its fallbacks are
+    the log's; with one step per row (SMPC at 0.1 s) it also counts the log's kind columns."""
+    steps = run["loop_steps"]
+    assert set(steps) == set(LOOPS)
+    assert all(set(steps[loop]) == set(KINDS) for loop in LOOPS)
+    solves = int(np.sum(log["qp_solves"]))
+    assert solves == 1 + steps_per_row * (len(log) - 1)  # a step at t = 0, then per row
+    for loop in LOOPS:
+        assert sum(steps[loop].values()) == solves, loop
+    assert run["fallbacks"] == np.sum(log["fallbacks"])
+    assert sum(steps[loop]["soft"] + steps[loop]["feedback"] for loop in LOOPS) == (
+        run["fallbacks"])
+    for loop, column in (("longitudinal", "loop_long_kind"), ("lateral", "loop_lat_kind")):
+        assert set(np.unique(log[column])) <= set(KIND_CODES.values())
+        if steps_per_row == 1:
+            for kind, code in KIND_CODES.items():
+                assert np.sum(log[column] == code) == steps[loop][kind], (loop, kind)
+
+
 def test_layout_summary_and_metrics(pool_campaign, short_mission):
     code, out = pool_campaign
     assert code == 0
@@ -107,8 +129,16 @@ def test_layout_summary_and_metrics(pool_campaign, short_mission):
         assert run["battery_used_pct"] == pytest.approx(
             log["battery_soc_pct"][0] - log["battery_soc_pct"][-1], abs=1e-6)
         assert abs(log["h_m"] - 100.0).max() < 10.0
+        check_loop_steps(run, log, steps_per_row=1)
     agg = summary["aggregate"]
     assert (agg["runs"], agg["completed"], agg["failed"]) == (RUNS, RUNS, 0)
+    for loop in LOOPS:
+        for kind in KINDS:
+            assert agg["loop_steps"][loop][kind] == sum(r["loop_steps"][loop][kind]
+                                                        for r in summary["runs"])
+        total = sum(agg["loop_steps"][loop].values())
+        assert agg["loop_step_shares"][loop] == pytest.approx(
+            {k: agg["loop_steps"][loop][k] / total for k in KINDS}, rel=1e-12)
     for name in ("tracks.png", "states.png", "battery_compute.png"):
         assert (out / "figures" / name).stat().st_size > 10_000
 
@@ -159,6 +189,14 @@ def test_failing_run_is_recorded_and_others_complete(short_mission, tmp_path):
     # the failed run's log holds what was flown before the divergence
     log = read_log(out / "runs" / "run_001.csv")
     assert 0 < len(log) and log["time_s"][-1] < 60.0
+    # ... by no autopilot: no loop step counted, the kind columns say so
+    assert summary["runs"][1]["loop_steps"] == {loop: dict.fromkeys(KINDS, 0)
+                                                for loop in LOOPS}
+    assert set(log["loop_long_kind"]) == set(log["loop_lat_kind"]) == {-1}
+    runs = summary["runs"]
+    assert summary["aggregate"]["loop_steps"] == {  # pooled over the completed runs
+        loop: {k: runs[0]["loop_steps"][loop][k] + runs[2]["loop_steps"][loop][k]
+               for k in KINDS} for loop in LOOPS}
     assert (out / "figures" / "tracks.png").is_file()
     # resume reruns only the failed run; without the fault it now completes
     assert main(_argv(short_mission, out, "--workers", "1", "--no-plots")) == 0

@@ -26,6 +26,8 @@ def synthetic_log(n=4):
     data[:, col("qp_long_solve_s")] = [1e-3, 2e-3, 3e-3, 4e-3][:n]
     data[:, col("qp_lat_solve_s")] = [5e-3, 6e-3, 7e-3, 8e-3][:n]
     data[:, col("fallbacks")] = [0, 1, 0, 2][:n]
+    data[:, col("loop_long_kind")] = [0, 0, 0, 2][:n]
+    data[:, col("loop_lat_kind")] = [-1, 1, 0, 1][:n]
     data[:, col("active_waypoint")] = [0, 1, 1, 2][:n]
     data[:, col("waypoints_reached")] = [1, 2, 2, 3][:n]
     data[:, col("mission_done")] = [0, 0, 0, 1][:n]
@@ -56,6 +58,9 @@ def test_csv_round_trip_keeps_ten_digits_and_integers(tmp_path):
     log.write_csv(path)
     text = path.read_text().splitlines()
     assert text[0] == ",".join(COLUMNS) and len(text) == 5
+    assert {"loop_long_kind", "loop_lat_kind"} <= set(text[0].split(","))
+    lat = text[0].split(",").index("loop_lat_kind")
+    assert [row.split(",")[lat] for row in text[1:]] == ["-1", "1", "0", "1"]  # integers
     back = read_log(path)
     assert back.columns == COLUMNS
     np.testing.assert_allclose(back.data, log.data, rtol=1e-9, atol=0)
@@ -90,3 +95,50 @@ def test_summary_is_derived_from_run_files(tmp_path):
     # a record claiming completion without its log is not complete
     run_paths(tmp_path, 1)[0].unlink()
     assert completed_indices(tmp_path, 3) == {0}
+
+
+def test_summary_gives_every_run_its_loop_steps_and_pools_the_completed(tmp_path):
+    settings = _settings(tmp_path, runs=4)
+    (tmp_path / "runs").mkdir()
+    specs = draw_runs(settings)
+    m = compute_metrics(synthetic_log())
+    steps = [{"longitudinal": {"hard": 9, "soft": 0, "feedback": 1},
+              "lateral": {"hard": 6, "soft": 3, "feedback": 1}},
+             {"longitudinal": {"hard": 30, "soft": 0, "feedback": 0},
+              "lateral": {"hard": 20, "soft": 10, "feedback": 0}},
+             {"longitudinal": {"hard": 1, "soft": 0, "feedback": 99},  # failed: not pooled
+              "lateral": {"hard": 0, "soft": 0, "feedback": 100}}]
+    for spec, status, counts in zip(specs, ["completed", "completed", "failed"], steps):
+        csv_path, json_path = run_paths(tmp_path, spec.index)
+        synthetic_log().write_csv(csv_path)
+        RunRecord(spec, status, "", 2.0, m, {"loop_steps": counts}).write(json_path)
+    # run 3: no record at all (a campaign killed before it)
+    summary = summarize(tmp_path, settings)
+    json.dumps(summary, allow_nan=False)
+    assert [r["loop_steps"] for r in summary["runs"]] == steps + [None]
+    agg = summary["aggregate"]
+    assert agg["loop_steps"] == {"longitudinal": {"hard": 39, "soft": 0, "feedback": 1},
+                                 "lateral": {"hard": 26, "soft": 13, "feedback": 1}}
+    assert agg["loop_step_shares"]["longitudinal"] == {"hard": 39 / 40, "soft": 0.0,
+                                                       "feedback": 1 / 40}
+    assert agg["loop_step_shares"]["lateral"] == {"hard": 26 / 40, "soft": 13 / 40,
+                                                  "feedback": 1 / 40}
+
+
+def test_summary_of_records_without_loop_steps(tmp_path):
+    """Records written before the counts (e.g. tests/reference): null per run, and no
+    shares rather than zeros."""
+    settings = _settings(tmp_path, runs=1)
+    (tmp_path / "runs").mkdir()
+    csv_path, json_path = run_paths(tmp_path, 0)
+    synthetic_log().write_csv(csv_path)
+    RunRecord(draw_runs(settings)[0], "completed", "", 2.0,
+              compute_metrics(synthetic_log())).write(json_path)
+    summary = summarize(tmp_path, settings)
+    assert summary["runs"][0]["loop_steps"] is None
+    agg = summary["aggregate"]
+    assert agg["loop_steps"]["lateral"] == {"hard": 0, "soft": 0, "feedback": 0}
+    assert agg["loop_step_shares"] == {"longitudinal": {"hard": None, "soft": None,
+                                                        "feedback": None},
+                                       "lateral": {"hard": None, "soft": None,
+                                                   "feedback": None}}
