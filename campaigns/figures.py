@@ -3,7 +3,13 @@
 * ``tracks.png``: every run's 2D track (east, north) over the planned path, with the wind
   arrow (the mission's fixed direction) - the paper's Figs. of the three missions.
 * ``states.png``: airspeed, altitude and roll-angle deviation from the reference against
-  time for all runs, Table III's bounds as red lines - the paper's "variables" figure.
+  time for all runs, Table III's bounds as red lines - the paper's "variables" figure. Log
+  rows whose loop (longitudinal for u and h, lateral for phi) was served by the soft QP are
+  marked magenta, by the linear feedback black, on the curves and in one bar per run and
+  loop below them; the legend gives each kind's share of all steps of the loop (from the
+  summary). Markers and bars show the log rows, each the last step before it: at 0.01 s the
+  LQMPC steps ten times per row, and only the shares count every step. Logs written before
+  the kind columns get the three panels without marks.
 * ``battery_compute.png``: battery used and computational effort (wall time over simulated
   time, and autopilot time over simulated time) per run as scatter plots.
 """
@@ -21,9 +27,10 @@ import numpy as np  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from campaigns.flight_log import FlightLog, read_log  # noqa: E402
+from campaigns.loop_steps import KIND_CODES  # noqa: E402
 from campaigns.metrics import DEVIATION_BOUNDS  # noqa: E402
 from campaigns.records import run_paths  # noqa: E402
-from campaigns.settings import CampaignSettings  # noqa: E402
+from campaigns.settings import LOG_DT_S, CampaignSettings  # noqa: E402
 
 __all__ = ["campaign_figures", "planned_path", "draw_wind_arrow", "load_logs"]
 
@@ -86,15 +93,80 @@ def _tracks(logs, settings, path: Path) -> None:
     plt.close(fig)
 
 
-_STATE_PANELS = (("du_mps", "u - u_ref [m/s]"), ("dh_m", "h - h_ref [m]"),
-                 ("dphi_rad", "phi - phi_ref [rad]"))
+#: (deviation column, axis label, loop whose kind column marks it)
+_STATE_PANELS = (("du_mps", "u - u_ref [m/s]", "longitudinal"),
+                 ("dh_m", "h - h_ref [m]", "longitudinal"),
+                 ("dphi_rad", "phi - phi_ref [rad]", "lateral"))
+
+#: Log column of each loop's step kind.
+_KIND_COLUMNS = {"longitudinal": "loop_long_kind", "lateral": "loop_lat_kind"}
+
+#: How the fallback kinds are drawn on ``states.png``: kind, label, colour, marker style.
+_KIND_MARKS = (("soft", "soft QP", "magenta", dict(marker="o", ms=1.2, mew=0)),
+               ("feedback", "linear feedback", "black", dict(marker="x", ms=1.8, mew=0.4)))
 
 
-def _states(logs, settings, path: Path) -> None:
-    fig, axes = plt.subplots(len(_STATE_PANELS), 1, figsize=(9, 8), sharex=True)
-    for ax, (column, label) in zip(axes, _STATE_PANELS):
+def _kind_rows(log, loop: str, kind: str) -> np.ndarray:
+    """Rows of ``log`` whose ``loop`` was served by ``kind`` (none for a log written before
+    the kind columns)."""
+    column = _KIND_COLUMNS[loop]
+    if column not in log.columns:
+        return np.zeros(len(log), dtype=bool)
+    return log[column] == KIND_CODES[kind]
+
+
+def _spans(time_s: np.ndarray, rows: np.ndarray) -> list[tuple[float, float]]:
+    """``(start, width)`` of each stretch of consecutive ``rows``, a row lasting one log
+    period."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], rows.astype(int), [0]])))
+    return [(float(time_s[a]), float(time_s[b - 1] - time_s[a]) + LOG_DT_S)
+            for a, b in zip(edges[::2], edges[1::2])]
+
+
+def _mark_kinds(ax, logs, column: str, loop: str) -> None:
+    """Mark the rows of ``column`` whose ``loop`` was served by a fallback."""
+    for kind, _label, color, style in _KIND_MARKS:
+        for log in logs.values():
+            rows = _kind_rows(log, loop, kind)
+            if rows.any():
+                ax.plot(log["time_s"][rows], log[column][rows], ls="none", color=color,
+                        alpha=0.6, zorder=3, **style)
+
+
+def _kind_strip(ax, logs, loop: str, shares: dict | None) -> None:
+    """One bar per run along time: where ``loop`` was served by the soft QP or the
+    feedback; the legend gives each kind's share of all the loop's steps (``shares``)."""
+    order = sorted(logs)
+    for y, index in enumerate(order):
+        log = logs[index]
+        for kind, _label, color, _style in _KIND_MARKS:
+            spans = _spans(log["time_s"], _kind_rows(log, loop, kind))
+            if spans:
+                ax.broken_barh(spans, (y - 0.4, 0.8), facecolors=color, edgecolors="none")
+    handles = []
+    for kind, label, color, _style in _KIND_MARKS:
+        share = (shares or {}).get(loop, {}).get(kind)
+        text = label + (f": {100 * share:.1f} % of all steps" if share is not None else "")
+        handles.append(plt.Rectangle((0, 0), 1, 1, color=color, label=text))
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7,
+              title=loop, title_fontsize=7, frameon=False)
+    ax.set_ylim(-0.6, len(order) - 0.4)
+    ax.set_yticks(range(len(order)) if len(order) <= 10 else [])
+    ax.set_yticklabels([str(i) for i in order] if len(order) <= 10 else [], fontsize=7)
+    ax.set_ylabel(f"{loop[:3]}. loop\nrun", fontsize=8)
+    ax.grid(True, axis="x", alpha=0.3)
+
+
+def _states(logs, settings, path: Path, shares: dict | None = None) -> None:
+    marked = any(c in log.columns for log in logs.values() for c in _KIND_COLUMNS.values())
+    strips = tuple(_KIND_COLUMNS) if marked else ()
+    n = len(_STATE_PANELS)
+    fig, axes = plt.subplots(n + len(strips), 1, figsize=(10, 8 + 1.6 * len(strips)),
+                             sharex=True, height_ratios=[3] * n + [1.2] * len(strips))
+    for ax, (column, label, loop) in zip(axes, _STATE_PANELS):
         for log in logs.values():
             ax.plot(log["time_s"], log[column], lw=0.5, alpha=0.7)
+        _mark_kinds(ax, logs, column, loop)
         bound = DEVIATION_BOUNDS[column]
         for sign in (-1, 1):
             ax.axhline(sign * bound, color="red", lw=2)
@@ -104,9 +176,14 @@ def _states(logs, settings, path: Path) -> None:
         values = np.concatenate([log[column] for log in logs.values()])
         span = max(1.5 * bound, float(np.nanpercentile(np.abs(values), 99.9)) * 1.1)
         ax.set_ylim(-span, span)
+    for ax, loop in zip(axes[n:], strips):
+        _kind_strip(ax, logs, loop, shares)
     axes[-1].set_xlabel("time [s]")
-    axes[0].set_title(f"{settings.scenario}: deviations from the reference, {len(logs)} runs; "
-                      "red: Table III bounds")
+    title = (f"{settings.scenario}: deviations from the reference, {len(logs)} runs; "
+             "red: Table III bounds")
+    if marked:
+        title += "\nmarked and barred: loop served by the soft QP (magenta), the feedback (black)"
+    axes[0].set_title(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -146,8 +223,10 @@ def campaign_figures(out_dir: str | Path, settings: CampaignSettings) -> list[Pa
     logs = load_logs(out_dir, settings.runs)
     written = []
     if logs:
+        summary = json.loads((out_dir / "summary.json").read_text())
         _tracks(logs, settings, folder / "tracks.png")
-        _states(logs, settings, folder / "states.png")
+        _states(logs, settings, folder / "states.png",
+                summary["aggregate"].get("loop_step_shares"))
         written += [folder / "tracks.png", folder / "states.png"]
     _battery_compute(out_dir, settings, folder / "battery_compute.png")
     written.append(folder / "battery_compute.png")
