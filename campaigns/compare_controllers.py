@@ -6,7 +6,8 @@ horizon, nominal aircraft, a fixed-direction wind of 1 m/s plus turbulence. Writ
 
 * ``runs/smpc.csv``, ``runs/lqmpc.csv`` - the two 10 Hz logs,
 * ``comparison.json`` and ``comparison.md`` - compute per simulated second, battery left,
-  CTE, violations, QP effort, side by side,
+  CTE, violations, QP effort, the shares of loop steps served by the hard QP, the soft QP
+  and the feedback (over every step: the LQMPC's ten per log row), side by side,
 * ``trajectory_3d.png`` - both 3D trajectories over the planned path.
 
 Exit status 0 when both flights completed, 1 otherwise, 2 for bad input.
@@ -25,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from campaigns.flight_log import atomic_write_text
+from campaigns.loop_steps import KINDS, LOOPS, pooled, shares
 from campaigns.metrics import DEVIATION_BOUNDS
 from campaigns.montecarlo import RunSpec, draw_run, run_seed
 from campaigns.scenarios import ScenarioError, resolve_scenario
@@ -116,6 +118,12 @@ def comparison_table(result: dict) -> str:
     line("QP solve median [ms]", "qp_median_ms", ".3f")
     line("QP solve p99 [ms]", "qp_p99_ms", ".3f")
     line("fallbacks", "fallbacks", "d")
+    run_shares = {n: shares(pooled([rows[n].get("loop_steps")])) for n in names}
+    for loop in LOOPS:
+        lines.append(f"| {loop} steps: hard QP / soft QP / feedback [%] | " + " | ".join(
+            " / ".join("n/a" if run_shares[n][loop][k] is None
+                       else f"{100 * run_shares[n][loop][k]:.1f}" for k in KINDS)
+            for n in names) + " |")
     line("battery left [%]", "battery_left_pct", ".1f")
     line("battery used [% points]", "battery_used_pct", ".2f")
     line("CTE RMS on straights [m]", "cte_rms_m", ".2f")

@@ -202,6 +202,10 @@ def main(argv: list[str] | None = None) -> int:
         for path in campaign_figures(out, settings):
             print(f"{PROG}: wrote {path}", file=sys.stderr)
     agg = result.summary["aggregate"]
+    if agg["completed"]:
+        from campaigns.loop_steps import describe_shares
+
+        print(f"{PROG}: {describe_shares(agg['loop_step_shares'])}", file=sys.stderr)
     print(f"{PROG}: {agg['completed']}/{agg['runs']} runs completed "
           f"({result.skipped} already on disk); summary in {out / 'summary.json'}",
           file=sys.stderr)

@@ -537,3 +537,34 @@ def test_stored_reference_has_cut_csvs_and_compares_with_the_full_campaign(campa
     # storing again replaces the reference atomically
     store_reference(campaign, tmp_path / "ref")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ref"]
+
+
+def test_campaign_before_the_loop_kinds_compares_with_a_new_one(campaign, tmp_path, capsys):
+    """REF written before the ``loop_*_kind`` columns and ``loop_steps`` (as the committed
+    references are) against NEW with them, both ways, report included."""
+    old, new = tmp_path / "old", tmp_path / "new"
+    shutil.copytree(campaign, old)
+    shutil.copytree(campaign, new)
+    for csv_path in (old / "runs").glob("run_*.csv"):
+        log = read_log(csv_path)
+        keep = [j for j, c in enumerate(log.columns) if c not in ("loop_long_kind",
+                                                                   "loop_lat_kind")]
+        FlightLog(tuple(log.columns[j] for j in keep), log.data[:, keep]).write_csv(csv_path)
+        assert "loop_lat_kind" not in read_log(csv_path).columns
+    summary = json.loads((old / "summary.json").read_text())
+    for run in summary["runs"]:
+        run.pop("loop_steps")
+    for key in ("loop_steps", "loop_step_shares"):
+        summary["aggregate"].pop(key)
+    atomic_write_text(old / "summary.json", json.dumps(summary))
+    steps = {"longitudinal": {"hard": 90, "soft": 0, "feedback": 10},
+             "lateral": {"hard": 70, "soft": 30, "feedback": 0}}
+    for json_path in (new / "runs").glob("run_*.json"):
+        record = json.loads(json_path.read_text())
+        atomic_write_text(json_path, json.dumps({**record, "loop_steps": steps}))
+    write_summary(new, CampaignSettings.from_toml(new / "campaign.toml"))
+    assert json.loads((new / "summary.json").read_text())["runs"][0]["loop_steps"] == steps
+    for ref, other in ((old, new), (new, old)):
+        code, out, err = run_cli(capsys, ref, other, "--report", tmp_path / f"rep-{ref.name}")
+        assert code == 0, err
+        assert f"PASS: {RUNS} of {RUNS} run pairs within tolerance" in out

@@ -39,6 +39,16 @@ def test_short_comparison_writes_table_json_and_3d_figure(tmp_path, capsys):
     assert "battery left [%]" in table and "autopilot compute per simulated s [%]" in table
     assert (out / "trajectory_3d.png").stat().st_size > 10_000
     assert (out / "runs" / "smpc.csv").is_file() and (out / "runs" / "lqmpc.csv").is_file()
+    # loop steps count every step, the LQMPC's ten per log row included: t = 0 .. 10 s
+    from campaigns.flight_log import read_log
+
+    for name, steps in (("smpc", 101), ("lqmpc", 1001)):
+        log = read_log(out / "runs" / f"{name}.csv")
+        assert len(log) == 101 and int(log["qp_solves"].sum()) == steps
+        counts = rows[name]["loop_steps"]
+        assert {loop: sum(c.values()) for loop, c in counts.items()} == {
+            "longitudinal": steps, "lateral": steps}
+    assert "| lateral steps: hard QP / soft QP / feedback [%] |" in table
 
 
 def test_bad_input_exits_2(tmp_path, capsys):
