@@ -1,21 +1,37 @@
 """The SMPC autopilot plug-in: measured state + references -> throttle, elevator, aileron.
 
-Per loop, every ``period_s``: the reference state r is the trim at the airspeed reference
-(:mod:`smpc_autopilot.trim_schedule`; the nominal trim when the design has no schedule) with
-u_ref, h_ref (longitudinal) or phi_ref (lateral) in place of u, h or phi; dx = x - r; the QP
-of :mod:`smpc_autopilot.qp` gives v* (its input rows shifted to the scheduled trim); the
-command is
+Per loop, every ``period_s`` (:meth:`LoopController.track`):
 
-    u = sat(u_trim(u_ref) + K dx + v*_0),
+1. the **operating point** (x_op, u_op): the longitudinal trim scheduled on the airspeed
+   reference (:mod:`smpc_autopilot.trim_schedule`), the lateral wings-level trim;
+2. the **disturbance observer** updates the estimate of the constant offset between the
+   nominal model and the aircraft that flies (mass, speed factor, inertia, wind), and the
+   **target calculation** gives the equilibrium (x_s, u_s) at the references u_ref, h_ref
+   and phi_ref (:mod:`smpc_autopilot.offset_free`): the autopilot is told nothing of the
+   run's mass. For a banked reference it is the model's steady coordinated turn (sideslip,
+   yaw rate, aileron); the longitudinal target carries the measured bank's turn (pitch rate
+   and load factor) as a known disturbance;
+3. the **reference trajectory** is a virtual aircraft (the nominal model with the estimated
+   disturbance) flown by the design's gain K toward that equilibrium, with its feedforward
+   input kept inside 80 % of the input ranges: its roll rate and roll acceleration are
+   bounded and continuous, and ``dx = x - r`` obeys the QP's model whatever the references
+   do;
+4. the **reference governor** (:func:`~smpc_autopilot.reference_governor.govern`) takes
+   ``r_kappa = x + kappa (r - x)`` with the largest kappa in [0, 1] for which the hard QP is
+   feasible (kappa < 1 restarts the trajectory nearer the measured state);
+5. the QP of :mod:`smpc_autopilot.qp` at ``dx = x - r_kappa`` gives v* (its input rows
+   shifted to the feedforward input) and the command is
 
-saturated to the absolute limits (throttle 0..1, elevator and aileron +-0.2). Fallback when
-the QP is infeasible, fails, or dx is outside the design domain: the robustly stabilizing
-feedback ``u = sat(u_trim + K dx)`` (the terminal controller of the dual-mode scheme); in the
-lateral loop by default a soft-constrained QP first (the same rows, each relaxed by one
-common slack s >= 0 with a heavy penalty). The longitudinal loop does not use the soft QP by
-default: minimising the largest row violation, it can hold the aircraft slow and low after
-a turn (seen in JSBSim: u 2.5 m/s under its reference, 6.5 m below, throttle held at 0.3
-while K dx asks for full throttle). Fallbacks are counted and reported per step. The
+       u = sat(u_ff + K dx + v*_0),
+
+   saturated to the absolute limits (throttle 0..1, elevator and aileron +-0.2).
+
+When not even the measured state is admissible (the QP is infeasible at dx = 0, or outside
+the design domain), the exact-penalty soft QP (:class:`~smpc_autopilot.qp.SoftLoopQP`) serves
+the step on the reference trajectory, and only if it fails too the robustly stabilizing
+``u = sat(u_ff + K dx)``. Every step is counted by kind (``counts``: hard, soft, feedback)
+and records kappa. :meth:`LoopController.regulate` is the paper's step about a fixed
+equilibrium (the linear Monte Carlo of :mod:`smpc_autopilot.validation` uses it). The
 autopilot knows nothing of JSBSim.
 """
 
@@ -25,10 +41,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .qp import LoopQP, QPSolution
+from .offset_free import (TRACKED_STATES, DisturbanceObserver, SteadyTarget,
+                          coordinated_turn_disturbance)
+from .qp import LoopQP, SoftLoopQP, estimate_multiplier_bound
+from .reference_governor import govern
 
 __all__ = ["AttitudeReference", "ActuatorCommand", "LoopStepRecord", "AutopilotOutput",
-           "SMPCAutopilot", "LoopController", "reference_state", "step_both"]
+           "SMPCAutopilot", "LoopController", "step_both", "nominal_model", "loop_controllers"]
 
 
 @dataclass(frozen=True)
@@ -52,7 +71,12 @@ class ActuatorCommand:
 @dataclass(frozen=True)
 class LoopStepRecord:
     """One loop's step: QP status, iterations, solve time (build + solve, s), whether a
-    fallback was applied (and which), the applied deviation input and dx."""
+    fallback was applied (``fallback_kind``: ``""`` the hard QP served the step,
+    ``"soft_qp"``, ``"linear_feedback"``), the applied input about the reference's
+    feedforward input, ``dx`` the deviation from the reference trajectory (the quantity
+    Table III bounds), ``dx_qp`` the deviation the QP regulated (from the governed
+    reference, equal to ``dx`` when kappa = 1), and the governor's kappa (1: the reference
+    trajectory was admissible; 0: it was restarted from the measured state)."""
 
     status: str
     iterations: int
@@ -61,6 +85,8 @@ class LoopStepRecord:
     fallback_kind: str
     du: tuple
     dx: tuple
+    kappa: float = 1.0
+    dx_qp: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -70,118 +96,190 @@ class AutopilotOutput:
     lateral: LoopStepRecord
 
 
-G_MPS2 = 9.80665
+def nominal_model(loop) -> tuple[np.ndarray, np.ndarray]:
+    """The loop's model at the centre of the uncertainty box (the middle grid model of an
+    odd grid; the only model of a nominal design)."""
+    G = loop.A_grid.shape[0]
+    return np.asarray(loop.A_grid[G // 2], float), np.asarray(loop.B_grid[G // 2], float)
 
 
-def reference_state(x_trim: np.ndarray, states: tuple, reference: AttitudeReference,
-                    phi_rate_ref_radps: float = 0.0) -> np.ndarray:
-    """Trim state with u_ref, h_ref, phi_ref in place of the states of those names, and the
-    body rates of the coordinated turn that the bank reference flies:
-
-    .. math::
-
-        \omega = \frac{g \tan\phi_{ref}}{u_{ref}}, \qquad
-        p_{ref} = \dot\phi_{ref}, \qquad
-        q_{ref} = \omega \sin\phi_{ref}, \qquad r_{ref} = \omega \cos\phi_{ref}
-
-    (all zero wings level), so that rolling into and flying a turn at the commanded bank
-    is no deviation.
-    """
-    r = np.array(x_trim, dtype=float)
-    phi = reference.phi_ref_rad
-    omega = G_MPS2 * np.tan(phi) / max(reference.u_ref_mps, 1.0)
-    for name, val in (("u", reference.u_ref_mps), ("h", reference.h_ref_m),
-                      ("phi", phi), ("p", phi_rate_ref_radps),
-                      ("q", omega * np.sin(phi)), ("r", omega * np.cos(phi))):
-        if name in states:
-            r[states.index(name)] = val
-    return r
-
-
-class _SoftQP:
-    """The design's rows relaxed by one slack: G y - s 1 <= rhs (state/terminal rows),
-    first-step input rows kept hard, min cost + w s^2 + w s (w large)."""
-
-    def __init__(self, loop, backend: str):
-        import types
-
-        kinds = np.array(loop.info.get("row_kinds", ["state"] * loop.G_v.shape[0]))
-        soft = (kinds != "first_step_input").astype(float)
-        nv = loop.G_v.shape[1]
-        # augmented design: one more decision (the slack) appended to v
-        G_v = np.hstack([loop.G_v, -soft[:, None]])
-        G_t = np.hstack([loop.G_t, np.zeros((len(soft), 1))])
-        S = np.zeros((loop.S.shape[0] + 1,) * 2)
-        S[:-1, :-1] = loop.S
-        S[-1, -1] = 1e4 * np.max(np.abs(loop.S[loop.n:, loop.n:]))
-        self.nv = nv
-        d = types.SimpleNamespace(
-            S=S, G_v=G_v, G_t=G_t, G_x=loop.G_x, G_ax=loop.G_ax, h=loop.h, G_u=loop.G_u,
-            v_lo=np.concatenate([loop.v_lo, [0.0]]), v_hi=np.concatenate([loop.v_hi, [1e3]]))
-        self.qp = LoopQP(d, backend)
-
-    def solve(self, dx, du_trim=None):
-        sol = self.qp.solve(dx, du_trim)
-        return QPSolution(v=sol.v[:self.nv], status=sol.status, ok=sol.ok,
-                          iterations=sol.iterations, solve_time_s=sol.solve_time_s)
+#: Default time constant of the disturbance observer, s.
+OBSERVER_TIME_CONSTANT_S = 2.0
+#: Default solves spent refining the governor's kappa once the wanted reference is refused.
+GOVERNOR_BISECTIONS = 3
+#: Share of each input's range the reference trajectory's feedforward leaves to feedback.
+FEEDFORWARD_MARGIN = 0.1
+#: Multiplier-bound margin of the exact penalty.
+PENALTY_MARGIN = 10.0
 
 
 class LoopController:
-    """One loop's online step (QP + policy + fallback) from a loop design."""
+    """One loop's online step from a loop design.
 
-    def __init__(self, loop, backend: str = "piqp", soft_fallback: bool = True):
+    Two entry points:
+
+    * :meth:`regulate` (alias :meth:`step`): the paper's step about a given equilibrium
+      ``r`` with input ``u_trim``: hard QP, else the exact-penalty soft QP, else ``K dx``;
+    * :meth:`track`: offset-free tracking (module docstring): observer, target, reference
+      trajectory and governor, then the policy above.
+
+    Parameters
+    ----------
+    loop : LoopDesign
+    backend : str
+        ``"piqp"`` or ``"daqp"``.
+    soft_fallback : bool
+        Try the exact-penalty soft QP before the feedback law.
+    observer_time_constant_s : float
+        Of the disturbance observer (gain ``1 - exp(-dt / tau)``).
+    governor_bisections : int
+    """
+
+    def __init__(self, loop, backend: str = "piqp", soft_fallback: bool = True,
+                 observer_time_constant_s: float = OBSERVER_TIME_CONSTANT_S,
+                 governor_bisections: int = GOVERNOR_BISECTIONS):
         self.loop = loop
         self.qp = LoopQP(loop, backend)
-        self.soft = _SoftQP(loop, backend) if soft_fallback else None
+        self.soft = None
+        if soft_fallback:
+            bound = estimate_multiplier_bound(loop)
+            self.soft = SoftLoopQP(loop, PENALTY_MARGIN * bound, backend)
         self.m = loop.m
+        A0, B0 = nominal_model(loop)
+        tracked = TRACKED_STATES.get(loop.name)
+        self.target = None if tracked is None else SteadyTarget(A0, B0, loop.states, tracked)
+        gain = 1.0 - np.exp(-loop.dt_s / observer_time_constant_s)
+        self.observer = DisturbanceObserver(A0, B0, gain)
+        self.A0, self.B0 = A0, B0
+        self.governor_bisections = int(governor_bisections)
+        self._r_next: np.ndarray | None = None
+        # the virtual aircraft keeps FEEDFORWARD_MARGIN of each input's range in reserve
+        span = loop.u_max - loop.u_min
+        self._uff_lo = loop.u_min + FEEDFORWARD_MARGIN * span
+        self._uff_hi = loop.u_max - FEEDFORWARD_MARGIN * span
+        self.counts = {"hard": 0, "soft": 0, "feedback": 0}
         self.fallback_count = 0
         self.steps = 0
 
-    def step(self, x: np.ndarray, r: np.ndarray, u_trim: np.ndarray | None = None
-             ) -> tuple[np.ndarray, LoopStepRecord]:
-        """One step about the reference state ``r`` and trim input ``u_trim`` (default: the
+    # ------------------------------------------------------------------ paper's step
+    def regulate(self, x: np.ndarray, r: np.ndarray, u_trim: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, LoopStepRecord]:
+        """One step about the equilibrium ``r`` with trim input ``u_trim`` (default: the
         design's trim)."""
         loop = self.loop
-        dx = np.asarray(x, float) - r
-        du_trim = None if u_trim is None else np.asarray(u_trim, float) - loop.u_trim
+        x = np.asarray(x, float)
+        u_t = loop.u_trim if u_trim is None else np.asarray(u_trim, float)
+        dx = x - r
+        sol = self._hard(dx, u_t)
+        return self._finish(x, r, u_t, dx, sol, 0.0 if sol is None else sol.solve_time_s, 1.0)
+
+    step = regulate
+
+    # ------------------------------------------------------------------ offset-free
+    def track(self, x: np.ndarray, x_op: np.ndarray, u_op: np.ndarray, y_ref: np.ndarray,
+              d_known: np.ndarray | None = None) -> tuple[np.ndarray, LoopStepRecord]:
+        """One offset-free step about the reference trajectory (class docstring).
+
+        The reference is the state ``r_k`` of a virtual aircraft, the nominal model with
+        the estimated disturbance flown by the design's own gain toward the target:
+
+        .. math::
+
+            r_{k+1} = A_0 r_k + B_0 u^{ff}_k + \\hat d + d^{ff}, \\qquad
+            u^{ff}_k = \\operatorname{sat}(u_s + K (r_k - x_s)),
+
+        so that ``dx = x - r`` obeys the QP's model whatever the reference does (no step
+        in the reference is a deviation). The governor takes ``r_kappa = x + kappa (r_k - x)``
+        with the largest admissible ``kappa`` (1: the wanted trajectory; 0: the trajectory
+        restarted from the measured state) and the virtual aircraft continues from there.
+
+        Parameters
+        ----------
+        x : ndarray
+            Measured state (absolute, SI).
+        x_op, u_op : ndarray
+            Operating point the nominal model is taken about (the trim scheduled on the
+            airspeed reference, or the design's trim).
+        y_ref : ndarray
+            References of the tracked states (:data:`TRACKED_STATES`).
+        d_known : ndarray, optional
+            Known disturbance per step (:func:`coordinated_turn_disturbance`).
+        """
+        loop = self.loop
+        x = np.asarray(x, float)
+        d_ff = np.zeros(loop.n) if d_known is None else np.asarray(d_known, float)
+        d_hat = self.observer.update(x, x_op, u_op)
+        xs, us = self.target.solve(d_hat + d_ff, np.asarray(y_ref, float) - x_op[self.target.idx])
+        x_s, u_s = x_op + xs, u_op + us
+        r_wanted = x.copy() if self._r_next is None else self._r_next
+        t_total = [0.0]
+
+        def feedforward(r):
+            return np.clip(u_s + loop.K @ (r - x_s), self._uff_lo, self._uff_hi)
+
+        def at(kappa):
+            r = x + kappa * (r_wanted - x)
+            u_ff = feedforward(r)
+            sol = self._hard(x - r, u_ff)
+            if sol is not None:
+                t_total[0] += sol.solve_time_s
+                if sol.ok:
+                    return sol, r, u_ff
+            return None
+
+        kappa, found = govern(at, self.governor_bisections)
+        if found is not None:
+            sol, r, u_ff = found
+        else:
+            # not even the restarted trajectory is admissible: the soft QP on the wanted one
+            sol, r = None, r_wanted
+            u_ff = feedforward(r)
+        u, rec = self._finish(x, r, u_ff, x - r, sol, t_total[0], kappa, x - r_wanted)
+        self.observer.applied(u, d_ff)
+        self._r_next = self.A0 @ (r - x_op) + self.B0 @ (u_ff - u_op) + d_hat + d_ff + x_op
+        return u, rec
+
+    # ------------------------------------------------------------------ internals
+    def _hard(self, dx, u_t):
+        if not bool(np.all(np.abs(dx) <= self.loop.dx_domain)):
+            return None
+        return self.qp.solve(dx, u_t - self.loop.u_trim)
+
+    def _finish(self, x, r, u_t, dx, sol, t_total, kappa, dx_equilibrium=None):
+        loop = self.loop
         self.steps += 1
-        inside = bool(np.all(np.abs(dx) <= loop.dx_domain))
-        sol = self.qp.solve(dx, du_trim) if inside else None
-        kind = ""
-        t_total = 0.0 if sol is None else sol.solve_time_s
+        iters = 0 if sol is None else sol.iterations
         if sol is not None and sol.ok:
             v0 = sol.v[:self.m]
-            status, iters = sol.status, sol.iterations
+            status, kind = sol.status, ""
+            self.counts["hard"] += 1
         else:
             status = "OUTSIDE_DOMAIN" if sol is None else sol.status
-            iters = 0 if sol is None else sol.iterations
-            soft = self.soft.solve(dx, du_trim) if self.soft is not None else None
+            soft = self.soft.solve(dx, u_t - loop.u_trim) if self.soft is not None else None
             if soft is not None:
                 t_total += soft.solve_time_s
                 iters += soft.iterations
             if soft is not None and soft.ok:
-                v0 = soft.v[:self.m]
-                kind = "soft_qp"
+                v0, kind = soft.v[:self.m], "soft_qp"
+                self.counts["soft"] += 1
             else:
-                v0 = np.zeros(self.m)
-                kind = "linear_feedback"
+                v0, kind = np.zeros(self.m), "linear_feedback"
+                self.counts["feedback"] += 1
             self.fallback_count += 1
         du = loop.K @ dx + v0
-        base = loop.u_trim if u_trim is None else u_trim
-        u = np.clip(base + du, loop.u_min, loop.u_max)
+        u = np.clip(u_t + du, loop.u_min, loop.u_max)
         rec = LoopStepRecord(status=status, iterations=int(iters), solve_time_s=float(t_total),
                              fallback=bool(kind), fallback_kind=kind,
-                             du=tuple(float(x) for x in du), dx=tuple(float(x) for x in dx))
+                             du=tuple(float(v) for v in u - u_t),
+                             dx=tuple(float(v) for v in (dx if dx_equilibrium is None
+                                                         else dx_equilibrium)),
+                             kappa=float(kappa), dx_qp=tuple(float(v) for v in dx))
         return u, rec
 
 
-#: Loops whose fallback tries the soft-constrained QP first (see the module docstring).
-SOFT_FALLBACK_LOOPS = ("lateral",)
-
-
-def loop_controllers(long_design, lat_design, backend: str, soft_fallback
+def loop_controllers(long_design, lat_design, backend: str, soft_fallback=True
                      ) -> tuple[LoopController, LoopController]:
-    """Both loops' controllers; ``soft_fallback`` as for :class:`SMPCAutopilot`."""
+    """Both loops' controllers; ``soft_fallback`` a bool or the loops' names that use it."""
     def soft(name):
         return soft_fallback if isinstance(soft_fallback, bool) else name in soft_fallback
     return (LoopController(long_design, backend, soft("longitudinal")),
@@ -189,7 +287,7 @@ def loop_controllers(long_design, lat_design, backend: str, soft_fallback
 
 
 class SMPCAutopilot:
-    """Sample-based SMPC autopilot for both loops.
+    """Sample-based SMPC autopilot for both loops (module docstring).
 
     Parameters
     ----------
@@ -198,12 +296,11 @@ class SMPCAutopilot:
     backend : str
         ``"piqp"`` (default) or ``"daqp"``.
     soft_fallback : bool or tuple of str
-        Loops (``"longitudinal"``, ``"lateral"``) that try the soft-constrained QP before
-        the linear-feedback fallback; True for both, False for neither. Default: lateral.
+        Loops (``"longitudinal"``, ``"lateral"``) that try the exact-penalty soft QP before
+        the linear-feedback fallback; default both.
     """
 
-    def __init__(self, design, backend: str = "piqp",
-                 soft_fallback: bool | tuple = SOFT_FALLBACK_LOOPS):
+    def __init__(self, design, backend: str = "piqp", soft_fallback: bool | tuple = True):
         self.design = design
         self.period_s = float(design.longitudinal.dt_s)
         self.long, self.lat = loop_controllers(design.longitudinal, design.lateral, backend,
@@ -214,6 +311,11 @@ class SMPCAutopilot:
         return {"longitudinal": self.long.fallback_count, "lateral": self.lat.fallback_count,
                 "steps": self.long.steps}
 
+    @property
+    def loop_steps(self) -> dict:
+        """Steps by kind per loop: ``{"longitudinal": {"hard", "soft", "feedback"}, ...}``."""
+        return {"longitudinal": dict(self.long.counts), "lateral": dict(self.lat.counts)}
+
     def step(self, x_long, x_lat, reference: AttitudeReference) -> AutopilotOutput:
         """One 0.1 s step; x_long = [u, alpha, theta, q, h], x_lat = [v, p, r, phi] (SI)."""
         return step_both(self, self.design.trim_schedule, x_long, x_lat, reference)
@@ -221,20 +323,25 @@ class SMPCAutopilot:
 
 def step_both(autopilot, schedule, x_long, x_lat, reference: AttitudeReference
               ) -> AutopilotOutput:
-    """Both loops' step (``autopilot.long``, ``autopilot.lat``), the longitudinal one about
-    the trim scheduled at ``u_ref``; the roll-rate reference is the bank reference's change
-    since the previous step."""
+    """Both loops' offset-free step (``autopilot.long``, ``autopilot.lat``): the longitudinal
+    one about the trim scheduled at ``u_ref`` with the measured bank's coordinated-turn load
+    as known disturbance, the lateral one about wings-level trim toward phi_ref (module
+    docstring)."""
     long, lat = autopilot.long, autopilot.lat
     L, T = long.loop, lat.loop
-    previous = getattr(autopilot, "_phi_ref_previous", None)
-    phi_rate = 0.0 if previous is None else (reference.phi_ref_rad - previous) / L.dt_s
-    autopilot._phi_ref_previous = reference.phi_ref_rad
+    x_long = np.asarray(x_long, float)
+    x_lat = np.asarray(x_lat, float)
     if schedule is None:
-        x_trim, u_trim = L.x_trim, None
+        x_op, u_op = L.x_trim, L.u_trim
     else:
-        x_trim, u_trim = schedule.at(reference.u_ref_mps)
-    u_long, rec_long = long.step(x_long, reference_state(x_trim, L.states, reference), u_trim)
-    u_lat, rec_lat = lat.step(x_lat, reference_state(T.x_trim, T.states, reference, phi_rate))
+        x_op, u_op = schedule.at(reference.u_ref_mps)
+    phi = float(x_lat[T.states.index("phi")])
+    d_turn = coordinated_turn_disturbance(L.states, phi, float(x_long[L.states.index("u")]),
+                                          L.dt_s)
+    u_long, rec_long = long.track(x_long, x_op, u_op,
+                                  np.array([reference.u_ref_mps, reference.h_ref_m]),
+                                  d_known=d_turn)
+    u_lat, rec_lat = lat.track(x_lat, T.x_trim, T.u_trim, np.array([reference.phi_ref_rad]))
     cmd = ActuatorCommand(throttle=float(u_long[0]), elevator=float(u_long[1]),
                           aileron=float(u_lat[0]))
     return AutopilotOutput(command=cmd, longitudinal=rec_long, lateral=rec_lat)

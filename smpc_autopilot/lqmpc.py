@@ -18,8 +18,7 @@ import time
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
-from .autopilot import (SOFT_FALLBACK_LOOPS, AttitudeReference, AutopilotOutput,
-                        loop_controllers, step_both)
+from .autopilot import AttitudeReference, AutopilotOutput, loop_controllers, step_both
 from .cost import expected_cost_matrix
 from .design import LoopDesign, default_models_provider, input_sign_row, loop_limits
 from .sampling import UncertaintySamples
@@ -105,7 +104,7 @@ class LQMPCAutopilot:
 
     def __init__(self, settings: SMPCSettings | None = None, models_provider=None,
                  dt_s: float = 0.01, backend: str = "piqp",
-                 soft_fallback: bool | tuple = SOFT_FALLBACK_LOOPS):
+                 soft_fallback: bool | tuple = True):
         if not any(abs(dt_s - t) < 1e-12 for t in LQMPC_SAMPLE_TIMES_S):
             raise ValueError(f"dt_s: expected one of {LQMPC_SAMPLE_TIMES_S}, got {dt_s!r}")
         settings = settings or SMPCSettings()

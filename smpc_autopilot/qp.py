@@ -3,14 +3,23 @@
 For the measured deviation dx, in y = [v; t] (t only when the design has |v| terms):
 
     min_y  0.5 y' H y + c(dx)' y,       H = 2 blkdiag(S_vv, rho I) / s,  c = 2 [S_vx dx; 0] / s
-    s.t.   [G_v  G_t] y <= h - G_x dx - G_ax |dx|,    v - t <= 0,  -v - t <= 0,
-           v_lo <= v <= v_hi,  0 <= t <= max(|v_lo|, |v_hi|),
+    s.t.   [G_v  G_t] y <= h - G_x dx - G_ax |dx| - G_u du_trim,
+           v - t <= 0,  -v - t <= 0,  v_lo <= v <= v_hi,  0 <= t <= max(|v_lo|, |v_hi|),
 
 which is  min_v z' S z  up to the constant dx' S_xx dx (s scales the cost to order one;
 rho = 1e-9 keeps H positive definite for DAQP and is used by both backends so that they
 solve the same problem). Only c and the right-hand side change from step to step: each
 backend is set up once and then updated. DAQP (active set) is warm-started from its previous
 working set; piqp (interior point) has no primal warm start and reuses its setup.
+
+:class:`SoftLoopQP` is the safety net: the same rows with an l1 slack per relaxed row,
+
+    min  0.5 y' H y + c' y + mu 1' sigma + 0.5 eps sigma' sigma
+    s.t. [G_v G_t] y - E sigma <= rhs,  sigma >= 0,
+
+an exact penalty (Kerrigan & Maciejowski, 2000): with mu above the largest multiplier of
+the hard QP's rows, its solution is the hard QP's whenever that is feasible. The rows kept
+hard (E has no column for them) are the first-step input rows, which ``v_0`` can always meet.
 """
 
 from __future__ import annotations
@@ -20,9 +29,30 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["QPSolution", "LoopQP", "make_backend", "BACKENDS"]
+__all__ = ["QPSolution", "QPData", "LoopQP", "SoftLoopQP", "make_backend", "BACKENDS",
+           "estimate_multiplier_bound"]
 
 BACKENDS = ("piqp", "daqp")
+
+
+@dataclass(frozen=True)
+class QPData:
+    """The arrays a :class:`LoopQP` is built from (a :class:`~smpc_autopilot.design.LoopDesign`
+    has the same names). ``c_const`` is a constant linear cost on the decision (zero for the
+    hard QP) and ``abs_count`` the number of leading decisions whose |.| the ``G_t`` columns
+    bound (all of v for a design)."""
+
+    S: np.ndarray
+    G_v: np.ndarray
+    G_t: np.ndarray
+    G_x: np.ndarray
+    G_ax: np.ndarray
+    h: np.ndarray
+    v_lo: np.ndarray
+    v_hi: np.ndarray
+    G_u: np.ndarray | None = None
+    c_const: np.ndarray | None = None
+    abs_count: int | None = None
 
 
 @dataclass(frozen=True)
@@ -47,7 +77,9 @@ class LoopQP:
         self.n = n
         self.nv = S.shape[0] - n
         self.with_t = bool(np.any(design.G_t != 0.0))
-        self.nt = self.nv if self.with_t else 0
+        n_abs = getattr(design, "abs_count", None)
+        n_abs = self.nv if n_abs is None else int(n_abs)
+        self.nt = n_abs if self.with_t else 0
         Svv = S[n:, n:]
         self.scale = float(np.max(np.abs(Svv))) or 1.0
         self._Sxv2 = 2.0 * S[n:, :n] / self.scale          # c_v = Sxv2 @ dx
@@ -59,10 +91,12 @@ class LoopQP:
             H[self.nv:, self.nv:] = rho * np.eye(self.nt)
         H[:self.nv, :self.nv] += rho * np.eye(self.nv)
         self.H = 0.5 * (H + H.T)
-        rows = [np.hstack([design.G_v, design.G_t]) if self.with_t else np.asarray(design.G_v)]
+        G_t = np.asarray(design.G_t, float)[:, :self.nt]
+        rows = [np.hstack([design.G_v, G_t]) if self.with_t else np.asarray(design.G_v)]
         if self.with_t:
-            I = np.eye(self.nv)
-            rows += [np.hstack([I, -I]), np.hstack([-I, -I])]
+            I = np.eye(self.nv)[:self.nt]
+            It = np.eye(self.nt)
+            rows += [np.hstack([I, -It]), np.hstack([-I, -It])]
         self.G = np.ascontiguousarray(np.vstack(rows))
         self.m_design = design.G_v.shape[0]
         self._h = np.asarray(design.h, float)
@@ -76,16 +110,20 @@ class LoopQP:
         hi = np.asarray(design.v_hi, float)
         if self.with_t:
             self.y_lo = np.concatenate([lo, np.zeros(self.nt)])
-            self.y_hi = np.concatenate([hi, np.maximum(np.abs(lo), np.abs(hi))])
+            self.y_hi = np.concatenate([hi, np.maximum(np.abs(lo), np.abs(hi))[:self.nt]])
         else:
             self.y_lo, self.y_hi = lo, hi
+        self._c = np.zeros(ny)
+        c_const = getattr(design, "c_const", None)
+        self._c_const = None if c_const is None else np.asarray(c_const, float) / self.scale
         self.backend_name = backend
         self.backend = make_backend(backend, self)
-        self._c = np.zeros(ny)
 
     def linear_term(self, dx: np.ndarray) -> np.ndarray:
         c = self._c
         c[:self.nv] = self._Sxv2 @ dx
+        if self._c_const is not None:
+            c[:self.nv] += self._c_const
         return c
 
     def rhs(self, dx: np.ndarray, du_trim: np.ndarray | None = None) -> np.ndarray:
@@ -126,6 +164,7 @@ class _PiqpBackend:
         s.num_threads = 1        # one core: the SIL loop and its neighbours share the machine
         self.qp = qp
         self._first = True
+        self.multipliers = None
 
     def solve(self, c, h):
         qp = self.qp
@@ -140,6 +179,7 @@ class _PiqpBackend:
         status = self.solver.solve()
         ok = status == self._piqp.PIQP_SOLVED
         res = self.solver.result
+        self.multipliers = np.array(res.z_u) if ok else None
         return (np.array(res.x) if ok else None), str(status).split(".")[-1], ok, int(res.info.iter)
 
 
@@ -171,6 +211,74 @@ class _DaqpBackend:
                  -3: "UNBOUNDED", -4: "ITERLIMIT", -5: "NONCONVEX", -6: "OVERDETERMINED"}
         return (np.array(x) if ok else None), names.get(int(flag), f"FLAG_{flag}"), ok, \
             int(info.get("iterations", 0))
+
+
+class SoftLoopQP:
+    """The exact-penalty soft QP of a loop (module docstring).
+
+    Parameters
+    ----------
+    design : LoopDesign-like
+        The hard QP's arrays and ``info["row_kinds"]``.
+    penalty : float
+        mu, in the hard QP's scaled cost units (:func:`estimate_multiplier_bound`).
+    backend : str
+    hard_kinds : tuple of str
+        Row kinds kept hard.
+    """
+
+    def __init__(self, design, penalty: float, backend: str = "piqp",
+                 hard_kinds: tuple = ("first_step_input",)):
+        kinds = np.array(design.info.get("row_kinds", ["state"] * design.G_v.shape[0]))
+        soft_rows = np.flatnonzero(~np.isin(kinds, hard_kinds))
+        rows, nv = design.G_v.shape
+        ns = len(soft_rows)
+        E = np.zeros((rows, ns))
+        E[soft_rows, np.arange(ns)] = 1.0
+        n = design.G_x.shape[1]
+        S = np.zeros((n + nv + ns,) * 2)
+        S[:n + nv, :n + nv] = design.S
+        scale = float(np.max(np.abs(np.asarray(design.S)[n:, n:]))) or 1.0
+        S[n + nv:, n + nv:] = 1e-6 * scale * np.eye(ns)
+        c_const = np.concatenate([np.zeros(nv), np.full(ns, penalty * scale)])
+        G_t = np.hstack([design.G_t, np.zeros((rows, ns))])
+        self.data = QPData(S=S, G_v=np.hstack([design.G_v, -E]), G_t=G_t, G_x=design.G_x,
+                           G_ax=design.G_ax, h=design.h, G_u=getattr(design, "G_u", None),
+                           v_lo=np.concatenate([design.v_lo, np.zeros(ns)]),
+                           v_hi=np.concatenate([design.v_hi, np.full(ns, 1e3)]),
+                           c_const=c_const, abs_count=nv)
+        self.nv = nv
+        self.penalty = float(penalty)
+        self.qp = LoopQP(self.data, backend)
+
+    def solve(self, dx: np.ndarray, du_trim: np.ndarray | None = None) -> QPSolution:
+        sol = self.qp.solve(dx, du_trim)
+        return QPSolution(v=sol.v[:self.nv], status=sol.status, ok=sol.ok,
+                          iterations=sol.iterations, solve_time_s=sol.solve_time_s)
+
+    def slack(self, dx: np.ndarray, du_trim: np.ndarray | None = None) -> float:
+        """Largest row violation of the soft solution at ``dx`` (0 where the hard QP is
+        feasible, up to the solver's tolerance)."""
+        sol = self.qp.solve(dx, du_trim)
+        return float(np.max(sol.v[self.nv:], initial=0.0)) if sol.ok else float("inf")
+
+
+def estimate_multiplier_bound(design, draws: int = 64, box_fraction: float = 0.3,
+                              seed: int = 0) -> float:
+    """Largest multiplier of the hard QP's design rows (scaled cost units) over ``draws``
+    feasible deviations drawn uniformly in ``box_fraction`` times the state box (seeded):
+    the exact penalty must exceed it. Falls back to 1 when no draw is feasible."""
+    qp = LoopQP(design, "piqp")
+    rng = np.random.default_rng(seed)
+    box = np.asarray(design.state_box, float)
+    largest = 0.0
+    for _ in range(draws):
+        dx = rng.uniform(-1.0, 1.0, box.size) * box_fraction * box
+        sol = qp.solve(dx)
+        mult = qp.backend.multipliers
+        if sol.ok and mult is not None:
+            largest = max(largest, float(np.max(mult[:qp.m_design], initial=0.0)))
+    return largest if largest > 0 else 1.0
 
 
 def make_backend(name: str, qp: LoopQP):

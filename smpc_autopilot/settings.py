@@ -13,10 +13,25 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["SMPCSettings", "SettingsError", "LONG_STATES", "LAT_STATES"]
+__all__ = ["SMPCSettings", "SettingsError", "LONG_STATES", "LAT_STATES", "TABLE_II_LONG",
+           "TABLE_II_LAT", "MEASURED_NOISE_LONG", "MEASURED_NOISE_LAT"]
 
 LONG_STATES = ("u", "alpha", "theta", "q", "h")
 LAT_STATES = ("v", "p", "r", "phi")
+
+#: The paper's Table II (uniform additive noise half-widths), in the state orders above. Taken
+#: as the per-step noise of the 0.1 s model it empties both sampled sets (d_u = 1.5 m/s
+#: against the 2 m/s box, accumulated over the horizon); it is not what the plant shows.
+TABLE_II_LONG = (1.5, 1e-2, 1e-2, 1e-2, 0.1)
+TABLE_II_LAT = (1.5, 1e-2, 1e-2, 1e-2)
+
+#: The design's W: the largest 99th percentile of the plant's one-step residuals
+#: |x+ - A x - B u| over seeds 1-2, headings along and across the wind and mass 0.7-1.3,
+#: 600 s straight flights in the campaigns' turbulence (Dryden W20 = 1 m/s) and 1 m/s wind
+#: (``python scripts/measure_noise.py --duration-s 600 --json``, aircraft/residuals.py).
+#: Against Table II: velocities 30-50 x smaller, the rates q and p 1.3-2.9 x larger.
+MEASURED_NOISE_LONG = (0.051, 0.0037, 0.0009, 0.0132, 0.027)
+MEASURED_NOISE_LAT = (0.045, 0.029, 0.0047, 0.0018)
 
 #: accepted values of :attr:`SMPCSettings.reduction_method`
 REDUCTION_METHODS = ("compress", "exact")
@@ -48,7 +63,10 @@ class SMPCSettings:
     q_long_diag, r_long_diag, q_lat_diag, r_lat_diag : tuple of float
         Diagonals of the stage weights Q, R (paper's Table I), SI units of the states/inputs.
     noise_long_halfwidth_si, noise_lat_halfwidth_si : tuple of float
-        Half-widths of the uniform additive noise w per state (Table II), state units.
+        Half-widths of the uniform additive noise w per state, state units: by default the
+        plant's measured one-step residuals (:data:`MEASURED_NOISE_LONG`,
+        :data:`MEASURED_NOISE_LAT`); the paper's Table II is :data:`TABLE_II_LONG`,
+        :data:`TABLE_II_LAT`.
     state_box_long_si, state_box_lat_si : tuple of float
         Half-widths of the state-deviation box |dx_k| <= box_k (Table III), state units.
     throttle_min, throttle_max : float
@@ -76,8 +94,7 @@ class SMPCSettings:
         The QP is used while |dx_k| <= factor * state_box_k (domain of the LP reductions);
         outside it the autopilot applies its fallback.
     noise_scale : float
-        Multiplies the Table II half-widths (1.0: the paper's numbers taken as the per-step
-        additive noise of the 0.1 s model).
+        Multiplies the noise half-widths (1.0: as given).
     first_step_set_max : float
         Largest scale c of the first-step target box C = {|dx| <= c * state box} (the
         design bisects below it until the QP is feasible on C, certifying recursive
@@ -100,8 +117,8 @@ class SMPCSettings:
     r_long_diag: tuple[float, ...] = (400.0, 3e-3)
     q_lat_diag: tuple[float, ...] = (10.0, 10.0, 10.0, 1e6)
     r_lat_diag: tuple[float, ...] = (1e6,)
-    noise_long_halfwidth_si: tuple[float, ...] = (1.5, 1e-2, 1e-2, 1e-2, 0.1)
-    noise_lat_halfwidth_si: tuple[float, ...] = (1.5, 1e-2, 1e-2, 1e-2)
+    noise_long_halfwidth_si: tuple[float, ...] = MEASURED_NOISE_LONG
+    noise_lat_halfwidth_si: tuple[float, ...] = MEASURED_NOISE_LAT
     state_box_long_si: tuple[float, ...] = (2.0, 0.1, 0.1, 0.1, 2.0)
     state_box_lat_si: tuple[float, ...] = (2.0, 0.1, 0.1, 0.1)
     throttle_min: float = 0.0
@@ -115,7 +132,7 @@ class SMPCSettings:
     reduction_method: str = "compress"
     v_box_fraction: float = 1.0
     domain_box_factor: float = 3.0
-    noise_scale: float = 0.05
+    noise_scale: float = 1.0
     gain_input_bound_fraction: float = 1.0
     first_step_set_max: float = 1.0
     final_redundancy_removal: bool = True

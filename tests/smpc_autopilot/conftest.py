@@ -6,13 +6,14 @@ import numpy as np
 import pytest
 
 from smpc_autopilot.design import design_smpc
-from smpc_autopilot.settings import SMPCSettings
+from smpc_autopilot.settings import TABLE_II_LAT, TABLE_II_LONG, SMPCSettings
 from smpc_autopilot.uncertainty import build_uncertain_models
 
 from .synthetic_models import synthetic_linearize
 
 SMALL = dict(horizon_steps=4, sample_count_override=400, interpolation_check_points=2,
-             noise_scale=0.05, seed=7)
+             noise_long_halfwidth_si=tuple(0.05 * x for x in TABLE_II_LONG),
+             noise_lat_halfwidth_si=tuple(0.05 * x for x in TABLE_II_LAT), seed=7)
 
 
 @pytest.fixture(scope="session")

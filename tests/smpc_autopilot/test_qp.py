@@ -39,3 +39,25 @@ def test_unknown_backend():
     with pytest.raises(ValueError, match="unknown QP backend"):
         from smpc_autopilot.qp import make_backend
         make_backend("osqp", None)
+
+
+@pytest.mark.parametrize("loop_name", ["longitudinal", "lateral"])
+def test_soft_qp_is_an_exact_penalty(small_design, loop_name, rng):
+    from smpc_autopilot.qp import LoopQP, SoftLoopQP, estimate_multiplier_bound
+
+    loop = getattr(small_design, loop_name)
+    hard = LoopQP(loop, "piqp")
+    soft = SoftLoopQP(loop, 10.0 * estimate_multiplier_bound(loop), "piqp")
+    feasible = infeasible = 0
+    for k in range(40):
+        dx = rng.uniform(-1, 1, loop.n) * (0.05 + 0.05 * k) * loop.state_box
+        h, s = hard.solve(dx), soft.solve(dx)
+        assert s.ok                                  # the soft QP is always solvable
+        if h.ok:
+            feasible += 1
+            np.testing.assert_allclose(s.v, h.v, atol=1e-5 * (1 + np.max(np.abs(h.v))))
+            assert soft.slack(dx) < 1e-6
+        else:
+            infeasible += 1
+            assert soft.slack(dx) > 1e-6
+    assert feasible > 0 and infeasible > 0
