@@ -31,7 +31,7 @@ import numpy as np
 
 from .cost import expected_cost_matrix, expected_lyapunov, lyapunov_residuals
 from .gain import robust_gain
-from .reduction import EmptySetError, compress, remove_redundant
+from .reduction import EmptySetError, compress, partition_cells, remove_redundant
 from .sampling import draw_samples, sample_count
 from .settings import SMPCSettings
 from .tightening import (ConstraintSpec, first_step_input_rows, first_step_robust_rows,
@@ -141,7 +141,10 @@ class LoopDesign:
             "K": self.K.tolist(),
             "spectral_radius_max": self.spectral_radius_max,
             "feasible_at_trim": self.info["feasible_at_trim"],
+            "feasible_share_quarter_box": self.info.get("feasible_share_quarter_box"),
+            "recursive_feasibility_certified": self.info.get("recursive_feasibility_certified"),
             "reduction_method": self.info["reduction_method"],
+            "compress_cells": self.info.get("compress_cells"),
             "counts_by_kind": self.info["counts_by_kind"],
         }
 
@@ -231,6 +234,20 @@ def _qp_feasible(G_v, G_t, rhs, v_lo, v_hi) -> bool:
     bounds = [(lo, hi) for lo, hi in zip(v_lo, v_hi)] + [(0, None)] * nv
     res = linprog(np.zeros(2 * nv), A_ub=A, b_ub=b, bounds=bounds, method="highs")
     return bool(res.status == 0)
+
+
+#: Deviations drawn for :func:`feasible_share`.
+FEASIBLE_SHARE_DRAWS = 200
+
+
+def feasible_share(G_v, G_t, G_x, G_ax, h, v_lo, v_hi, box, fraction: float,
+                   rng: np.random.Generator, draws: int = FEASIBLE_SHARE_DRAWS) -> float:
+    """Share of dx drawn uniformly in ``fraction * box`` for which the QP is feasible (LP)."""
+    ok = 0
+    for _ in range(draws):
+        dx = rng.uniform(-1.0, 1.0, len(box)) * fraction * box
+        ok += _qp_feasible(G_v, G_t, h - G_x @ dx - G_ax @ np.abs(dx), v_lo, v_hi)
+    return ok / draws
 
 
 def _box_corners(half: np.ndarray):
@@ -332,24 +349,31 @@ def design_loop(model: UncertainModel, settings: SMPCSettings, rng: np.random.Ge
         rhs.append(bval)
         kinds.append(kind)
 
+    zscale = np.concatenate([box, v_box])
     for grp in sampled_groups(model, K, samples, spec, T):
         key = grp.kind
         c = counts.setdefault(key, {"before": 0, "after": 0})
+        cells = (partition_cells(grp.normals, zscale, settings.compress_cells)
+                 if settings.reduction_method == "compress" else None)
         for side, (A, b) in zip((1.0, -1.0), grp.one_sided()):
             c["before"] += len(b)
             n_sampled += len(b)
             gu = input_sign_row(grp.kind, grp.index, side, m)
-            if settings.reduction_method == "compress":
-                row = compress(A, b, n)
-                add(key, row.a, row.beta, ax=row.dabs_x, at=row.dabs_v, gu=gu)
-                c["after"] += 1
+            if cells is not None:
+                for idx in cells:
+                    row = compress(A[idx], b[idx], n)
+                    add(key, row.a, row.beta, ax=row.dabs_x, at=row.dabs_v, gu=gu)
+                    c["after"] += 1
             else:
-                d_eff = n + min(grp.step, T) * m
+                # rows at step l involve v_0 .. v_l (input rows carry v_l itself)
+                d_eff = n + min(grp.step + 1, T) * m
                 try:
                     keep = remove_redundant(A[:, :d_eff], b, zlo[:d_eff], zhi[:d_eff])
                 except EmptySetError:
-                    empty_groups += 1
-                    keep = np.array([int(np.argmin(b))])
+                    # an empty sampled set stays empty: never replaced by a larger one
+                    raise ValueError(f"{model.name}: the sampled set of {key} rows at step "
+                                     f"{grp.step} is empty in the design domain (noise too "
+                                     "large for the state box)") from None
                 for i in keep:
                     add(key, A[i], float(b[i]), gu=gu)
                 c["after"] += len(keep)
@@ -409,6 +433,8 @@ def design_loop(model: UncertainModel, settings: SMPCSettings, rng: np.random.Ge
     kinds = kinds_arr.tolist()
     feasible = _qp_feasible(G_v, G_t, h, -v_box, v_box)
     t_end = time.perf_counter()
+    share = feasible_share(G_v, G_t, G_x, G_ax, h, -v_box, v_box, box, 0.25,
+                           np.random.default_rng(settings.seed))
     info = {
         "samples_per_constraint": int(Nsamp),
         "samples_from_bound": settings.sample_count_override == 0,
@@ -417,8 +443,10 @@ def design_loop(model: UncertainModel, settings: SMPCSettings, rng: np.random.Ge
         "constraints_after_reduction": int(len(h)),
         "counts_by_kind": counts,
         "reduction_method": settings.reduction_method,
+        "compress_cells": settings.compress_cells,
         "empty_groups": int(empty_groups),
         "feasible_at_trim": feasible,
+        "feasible_share_quarter_box": share,
         "design_time_s": float(t_end - t0),
         "time_gain_cost_s": float(t_cost - t0),
         "time_sampling_reduction_s": float(t_samp - t_cost),

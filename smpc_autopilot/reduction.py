@@ -10,6 +10,10 @@ Two sound methods, compared in the design report:
   so  a0' z + D_x' |dx| + D_v' |v| <= min_i b_i  implies every sampled row. The |dx| term is
   evaluated online (dx is measured); |v| is represented exactly in the QP by t >= v,
   t >= -v (D_v >= 0). Inner approximation, no bound on z needed.
+  :func:`partition_cells` splits a group's samples into cells of similar normals (a
+  principal-direction tree), and compressing each cell gives one row per cell: every sample
+  lies in exactly one cell, so the rows still imply every sampled row (sound), and the
+  interval hull of a cell is narrower (less conservative). One cell is the plain compression.
 * :func:`remove_redundant` (``"exact"``): Clarkson's algorithm with ray shooting, HiGHS LPs,
   over a bounded domain lo <= z <= hi (the dx part of the domain is enforced online by
   treating a state outside it as infeasible). Inside the domain the kept rows define exactly
@@ -26,7 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linprog
 
-__all__ = ["CompressedRow", "compress", "trivially_redundant", "chebyshev_center",
+__all__ = ["CompressedRow", "compress", "partition_cells", "trivially_redundant",
+           "chebyshev_center",
            "remove_redundant", "nonredundant_lower_bound", "EmptySetError"]
 
 
@@ -51,6 +56,39 @@ def compress(A: np.ndarray, b: np.ndarray, n: int) -> CompressedRow:
     D = 0.5 * (hi - lo)
     # exact zeros stay zeros (columns a group does not depend on)
     return CompressedRow(a=a0, beta=float(np.min(b)), dabs_x=D[:n].copy(), dabs_v=D[n:].copy())
+
+
+def partition_cells(A: np.ndarray, scale: np.ndarray, cells: int) -> list[np.ndarray]:
+    """Split the rows of ``A`` (normals, N x d) into at most ``cells`` index sets.
+
+    In coordinates scaled by ``scale`` (the domain half-widths, so that a normal's spread is
+    measured as the row change it causes over the domain), the cell of largest spread
+    ``sum_k (max - min)_k`` is split at the median of its projection on its principal
+    direction (power iteration from the row of largest norm, so deterministic), until there
+    are ``cells`` cells. The compressed row of a cell (:func:`compress`) implies each of its
+    rows, so the union of the cells' rows is an inner approximation of the sampled set.
+    """
+    As = np.asarray(A, float) * scale
+    out = [np.arange(len(As))]
+    spread = [float(np.ptp(As, axis=0).sum())] if len(As) else [0.0]
+    while len(out) < cells:
+        j = int(np.argmax(spread))
+        idx = out[j]
+        if len(idx) < 2 or spread[j] == 0.0:
+            break
+        sub = As[idx] - As[idx].mean(axis=0)
+        v = sub[int(np.argmax(np.abs(sub).sum(axis=1)))].copy()
+        for _ in range(20):
+            v = sub.T @ (sub @ v)
+            v /= np.linalg.norm(v) or 1.0
+        proj = sub @ v
+        lo = proj <= np.median(proj)
+        if lo.all() or not lo.any():
+            break
+        out[j], spread[j] = idx[lo], float(np.ptp(As[idx[lo]], axis=0).sum())
+        out.append(idx[~lo])
+        spread.append(float(np.ptp(As[idx[~lo]], axis=0).sum()))
+    return out
 
 
 def trivially_redundant(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray

@@ -85,8 +85,12 @@ class SMPCSettings:
         0: the statistical-learning bound Ntilde(T m, epsilon, delta); > 0: use this many
         samples per constraint (reduced settings for tests only).
     reduction_method : str
-        ``"compress"``: one conservative row per step and constraint (inner approximation of
-        the sampled set); ``"exact"``: LP-based exact redundancy removal (small N only).
+        ``"compress"``: conservative rows per step and constraint (inner approximation of
+        the sampled set, ``compress_cells`` rows per step, row and side before the final
+        removal); ``"exact"``: LP-based exact redundancy removal (small N only).
+    compress_cells : int
+        Cells the samples of one (step, row) are partitioned into before compression
+        (:func:`smpc_autopilot.reduction.partition_cells`); 1 is the plain interval hull.
     v_box_fraction : float
         Box on the decision variables |v_l| <= fraction * (input range), enforced in the QP
         (the domain of the exact reduction; a restriction, so never less safe).
@@ -130,6 +134,7 @@ class SMPCSettings:
     interpolation_check_points: int = 4
     sample_count_override: int = 0
     reduction_method: str = "compress"
+    compress_cells: int = 4
     v_box_fraction: float = 1.0
     domain_box_factor: float = 3.0
     noise_scale: float = 1.0
@@ -189,6 +194,10 @@ class SMPCSettings:
         if self.reduction_method not in REDUCTION_METHODS:
             raise SettingsError(f"reduction_method: expected one of {REDUCTION_METHODS}, "
                                 f"got {self.reduction_method!r}")
+        if isinstance(self.compress_cells, bool) or not isinstance(self.compress_cells, int) \
+                or not (1 <= self.compress_cells <= 256):
+            raise SettingsError(f"compress_cells: expected an integer in 1..256, "
+                                f"got {self.compress_cells!r}")
         if not (0.0 < self.v_box_fraction <= 10.0):
             raise SettingsError("v_box_fraction: expected 0 < fraction <= 10")
         if not (1.0 <= self.domain_box_factor <= 100.0):

@@ -18,11 +18,12 @@ def test_design_contract(small_design, small_settings):
         assert np.all(loop.lyap_vertex_max <= 1e-6 * np.max(np.abs(loop.P)))
         info = loop.info
         assert info["samples_per_constraint"] == 400
-        # N samples per (step 1..T-1, state, side); compression leaves one row each, the
-        # final redundancy removal fewer
+        # N samples per (step 1..T-1, state, side); compression leaves one row per cell,
+        # the final redundancy removal fewer
         c = info["counts_by_kind"]
         assert c["state"]["before"] == 400 * 2 * n * (T - 1)
-        assert 0 < c["state"]["after"] <= 2 * n * (T - 1)
+        assert 0 < c["state"]["after"] <= 2 * n * (T - 1) * small_settings.compress_cells
+        assert 0.0 <= info["feasible_share_quarter_box"] <= 1.0
         assert info["rows_before_final_reduction"] >= info["constraints_after_reduction"]
         assert info["constraints_after_reduction"] == len(loop.h)
         assert sum(v["after"] for v in c.values()) == len(loop.h)
@@ -117,3 +118,17 @@ def test_final_redundancy_removal_keeps_the_feasible_set(small_settings, tmp_pat
 
         fa, fb = accepts(la), accepts(lb)
         assert 0 < fb.sum() < len(fb) and np.array_equal(fa, fb)
+
+
+def test_more_cells_are_less_conservative(small_settings, tmp_path):
+    """Partitioned compression: more cells accept at least as many deviations (each cell's
+    row lies inside the one-cell row's half-space up to the shared centre, so the set grows
+    or stays), and both are inside the sampled set (tests/.../test_tightening_reduction)."""
+    shares = {}
+    for cells in (1, 4):
+        d = design_smpc(small_settings.replace(compress_cells=cells),
+                        models_provider=synthetic_linearize, cache_dir=tmp_path)
+        shares[cells] = [d.longitudinal.info["feasible_share_quarter_box"],
+                         d.lateral.info["feasible_share_quarter_box"]]
+    assert shares[4][0] >= shares[1][0] - 0.02 and shares[4][1] >= shares[1][1] - 0.02
+    assert sum(shares[4]) > sum(shares[1])

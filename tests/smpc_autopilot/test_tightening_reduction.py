@@ -3,8 +3,8 @@ import pytest
 
 from smpc_autopilot.design import loop_limits
 from smpc_autopilot.gain import robust_gain
-from smpc_autopilot.reduction import (compress, nonredundant_lower_bound, remove_redundant,
-                                      trivially_redundant)
+from smpc_autopilot.reduction import (compress, nonredundant_lower_bound, partition_cells,
+                                      remove_redundant, trivially_redundant)
 from smpc_autopilot.sampling import draw_samples
 from smpc_autopilot.settings import SMPCSettings
 from smpc_autopilot.tightening import ConstraintSpec, first_step_robust_rows, sampled_groups
@@ -109,3 +109,23 @@ def test_first_step_robust_rows_hold_for_interpolated_models(setup, rng):
     w = rng.uniform(-1, 1, (2000, n)) * spec.noise
     nxt = np.einsum("nij,j->ni", A + B @ K, dx) + B @ v0 + w
     assert np.all(np.abs(nxt) <= spec.state_box + 1e-12)
+
+
+@pytest.mark.parametrize("cells", [1, 3, 8])
+def test_partitioned_compression_implies_every_sampled_row(setup, rng, cells):
+    mdl, g = _group(setup, rng, N=400)
+    n = mdl.n
+    parts = partition_cells(g.normals, np.ones(g.normals.shape[1]), cells)
+    assert len(parts) == cells
+    assert np.array_equal(np.sort(np.concatenate(parts)), np.arange(400))   # a partition
+    A, b = g.one_sided()[0]
+    rows = [compress(A[idx], b[idx], n) for idx in parts]
+    hits = 0
+    for _ in range(2000):
+        z = rng.uniform(-1, 1, A.shape[1]) * 0.5
+        ok = all(r.a @ z + r.dabs_x @ np.abs(z[:n]) + r.dabs_v @ np.abs(z[n:]) <= r.beta
+                 for r in rows)
+        if ok:
+            hits += 1
+            assert np.all(A @ z <= b + 1e-12)      # inside every sampled half-space
+    assert hits > 0

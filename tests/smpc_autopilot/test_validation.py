@@ -54,10 +54,9 @@ def test_on_the_jsbsim_linear_models(jsbsim_design, small_settings):
     assert res.infeasible_steps == 0
 
 
-@pytest.mark.xfail(strict=True, reason="recursive feasibility of the lateral loop is not "
-                   "certified (the first-step set is the state box, larger than the compressed "
-                   "QP's feasible region); about 1-3 % of steps fall back")
 def test_lateral_recursive_feasibility_on_the_jsbsim_linear_models(jsbsim_design):
+    """Seen, not certified: with the partitioned compression (4 cells) no step of 3000 on
+    the lateral JSBSim models falls back (with one cell, 1-3 % did)."""
     lat = jsbsim_design.lateral
     res = simulate_loop(lat, 3000, np.random.default_rng(11),
                         np.array(lat.info["noise_halfwidth_used"]))

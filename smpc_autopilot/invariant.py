@@ -1,0 +1,165 @@
+"""The maximal robust positively invariant set of the terminal controller u = K dx.
+
+For the polytopic closed loop ``dx+ = A_cl,g dx + w`` (every grid model g, whose convex hull
+holds every A(q) of the box, so q may change at every step) and the noise box
+``W = {|w| <= d}``, the maximal robust positively invariant set inside the polytope
+``X = {H x <= h}`` (Kolmanovsky & Gilbert, 1998) is the limit of
+
+.. math::
+
+    O_0 = X, \\qquad
+    O_{k+1} = O_k \\cap \\bigcap_g \\{x : H_j A_{cl,g} x \\le h_j - |H_j| d
+    \\ \\ \\forall (H_j, h_j) \\in O_k\\},
+
+and the iteration stops when a step adds no row that the set does not already imply (then
+``O_k`` is invariant: every successor of every point stays in it for every g and w). Only the
+rows added at the previous step need propagating. The rows are kept irredundant with HiGHS
+LPs (:func:`~smpc_autopilot.reduction.remove_redundant`), in box-scaled coordinates.
+
+The SMPC uses it as the target of the first-step constraint D_R and builds ``X`` from the
+QP's own rows at v = 0: then at every dx in the set, v = 0 satisfies all the QP's rows
+(the state, input and terminal rows by ``O <= X``, D_R by invariance), so a QP feasible at
+one step is feasible at the next: recursive feasibility, certified by construction.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linprog
+
+__all__ = ["InvariantSet", "maximal_rpi", "abs_rows_as_linear"]
+
+
+@dataclass(frozen=True)
+class InvariantSet:
+    """``{x : H x <= h}`` and how it was found.
+
+    Attributes
+    ----------
+    H, h : ndarray
+    converged : bool
+        True if the iteration stopped on invariance (False: ``max_steps`` reached or the
+        set became empty).
+    steps : int
+    empty : bool
+    """
+
+    H: np.ndarray
+    h: np.ndarray
+    converged: bool
+    steps: int
+    empty: bool
+
+    def contains(self, x: np.ndarray, tol: float = 1e-9) -> bool:
+        return bool(np.all(self.H @ x <= self.h + tol))
+
+
+def abs_rows_as_linear(a: np.ndarray, dabs: np.ndarray, beta: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """``a_i' x + dabs_i' |x| <= beta_i`` as linear rows: one per sign pattern of the entries
+    with ``dabs != 0`` (the maximum over the patterns is the |.| term)."""
+    rows, rhs = [], []
+    for ai, di, bi in zip(np.atleast_2d(a), np.atleast_2d(dabs), np.atleast_1d(beta)):
+        nz = np.flatnonzero(di > 0)
+        for k in range(2 ** len(nz)):
+            sign = np.zeros(len(ai))
+            sign[nz] = [1.0 if (k >> i) & 1 else -1.0 for i in range(len(nz))]
+            rows.append(ai + di * sign)
+            rhs.append(bi)
+    return np.array(rows), np.array(rhs)
+
+
+def _implied(H: np.ndarray, h: np.ndarray, row: np.ndarray, rhs: float, bounds, tol: float
+             ) -> bool:
+    res = linprog(-row, A_ub=H, b_ub=h, bounds=bounds, method="highs")
+    if res.status == 2:         # the set itself is empty
+        return True
+    if res.status != 0:
+        return False
+    return -res.fun <= rhs + tol
+
+
+def _irredundant(H: np.ndarray, h: np.ndarray, bounds, tol: float,
+                 candidates: np.ndarray | None = None) -> np.ndarray:
+    """Indices of rows not implied by the others (one LP per candidate row, in order; rows
+    that are not candidates are kept)."""
+    keep = np.ones(len(h), bool)
+    for i in (range(len(h)) if candidates is None else candidates):
+        others = keep.copy()
+        others[i] = False
+        if others.any() and _implied(H[others], h[others], H[i], h[i], bounds, tol):
+            keep[i] = False
+    return np.flatnonzero(keep)
+
+
+def _bounding_box(H: np.ndarray, h: np.ndarray, bounds) -> tuple[np.ndarray, np.ndarray]:
+    n = H.shape[1]
+    lo, hi = np.empty(n), np.empty(n)
+    for k in range(n):
+        e = np.zeros(n)
+        e[k] = 1.0
+        lo[k] = linprog(e, A_ub=H, b_ub=h, bounds=bounds, method="highs").fun
+        hi[k] = -linprog(-e, A_ub=H, b_ub=h, bounds=bounds, method="highs").fun
+    return lo, hi
+
+
+def maximal_rpi(Acl_grid: np.ndarray, H: np.ndarray, h: np.ndarray, noise: np.ndarray,
+                scale: np.ndarray, max_steps: int = 200, tol: float = 1e-7) -> InvariantSet:
+    """The maximal RPI set inside ``{H x <= h}`` (module docstring).
+
+    Parameters
+    ----------
+    Acl_grid : ndarray (G, n, n)
+        Closed-loop grid models A_g + B_g K.
+    H, h : ndarray
+        The constraint polytope X (bounded, containing the origin).
+    noise : ndarray (n,)
+        Half-widths d of W.
+    scale : ndarray (n,)
+        Positive state scales (the state box): the LPs are solved in x / scale.
+    max_steps : int
+        Give up (``converged = False``) after this many steps.
+    """
+    S = np.diag(scale)
+    Acl_s = np.array([np.linalg.solve(S, a) @ S for a in Acl_grid])   # scaled models
+    Hs = np.asarray(H, float) @ S
+    hs = np.asarray(h, float).copy()
+    ds = np.asarray(noise, float) / scale
+    n = Hs.shape[1]
+    bounds = [(-1e3, 1e3)] * n
+    keep = _irredundant(Hs, hs, bounds, tol)
+    Hs, hs = Hs[keep], hs[keep]
+    newest = np.arange(len(hs))
+    empty = InvariantSet(np.zeros((0, n)), np.zeros(0), False, 0, True)
+    for step in range(1, max_steps + 1):
+        cand_H = np.concatenate([Hs[newest] @ a for a in Acl_s])
+        cand_h = np.tile(hs[newest] - np.abs(Hs[newest]) @ ds, len(Acl_s))
+        if np.any(cand_h < -tol):       # the noise alone leaves the set: empty
+            return InvariantSet(empty.H, empty.h, False, step, True)
+        lo, hi = _bounding_box(Hs, hs, bounds)
+        if not (np.all(np.isfinite(lo)) and np.all(lo <= hi + tol)):
+            return InvariantSet(empty.H, empty.h, False, step, True)
+        c0, r0 = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        worst = cand_H @ c0 + np.abs(cand_H) @ r0         # max over the bounding box
+        todo = np.flatnonzero(worst > cand_h + tol)
+        added = [j for j in todo if not _implied(Hs, hs, cand_H[j], cand_h[j], bounds, tol)]
+        if not added:
+            return InvariantSet(Hs @ np.linalg.inv(S), hs, True, step, False)
+        first_new = len(hs)
+        Hs = np.vstack([Hs, cand_H[added]])
+        hs = np.concatenate([hs, cand_h[added]])
+        # drop the new rows the other new rows imply (old rows stay: harmless, rarely many)
+        keep = _irredundant(Hs, hs, bounds, tol, candidates=np.arange(first_new, len(hs)))
+        Hs, hs = Hs[keep], hs[keep]
+        newest = np.flatnonzero(keep >= first_new)
+        if step % 10 == 0:              # now and then, prune the old rows too
+            was_new = np.zeros(len(hs), bool)
+            was_new[newest] = True
+            keep = _irredundant(Hs, hs, bounds, tol)
+            Hs, hs = Hs[keep], hs[keep]
+            newest = np.flatnonzero(was_new[keep])
+        if len(newest) == 0:
+            return InvariantSet(Hs @ np.linalg.inv(S), hs, True, step, False)
+    return InvariantSet(Hs @ np.linalg.inv(S), hs, False, max_steps, False)
