@@ -22,6 +22,9 @@ __all__ = ["COLUMNS", "TIMING_COLUMNS", "FlightLog", "atomic_write_text", "read_
 #: ``loop_long_kind`` and ``loop_lat_kind``: what served each loop's last step at or before
 #: the row, 0 hard QP, 1 soft QP, 2 linear feedback, -1 no autopilot
 #: (:mod:`campaigns.loop_steps`; counts over all steps are in the run record, not here).
+#: ``loop_long_kappa`` and ``loop_lat_kappa``: the reference governor's kappa of that step
+#: (1: the reference trajectory was admissible as it was; < 1: it was moved toward the
+#: measured state so that the hard QP stays feasible; :mod:`smpc_autopilot.autopilot`).
 #: ``qp_solves`` and ``fallbacks`` count the autopilot steps (and the loop steps served by
 #: a fallback) since the previous row.
 COLUMNS: tuple[str, ...] = (
@@ -39,7 +42,7 @@ COLUMNS: tuple[str, ...] = (
     "battery_soc_pct", "battery_current_a", "battery_voltage_v",
     "qp_long_status", "qp_long_iterations", "qp_long_solve_s",
     "qp_lat_status", "qp_lat_iterations", "qp_lat_solve_s",
-    "loop_long_kind", "loop_lat_kind",
+    "loop_long_kind", "loop_lat_kind", "loop_long_kappa", "loop_lat_kappa",
     "qp_solves", "fallbacks", "compute_s", "wall_s",
 )
 

@@ -11,6 +11,18 @@
   fallbacks: number of autopilot steps that used the fallback law.
 * Waypoints reached: the guidance's count of waypoints reached (proximity circle entered
   or finish line crossed), last row of the log.
+* Altitude error RMS: ``sqrt(mean((h - h_ref)^2))`` over the whole flight, m.
+* Reference violation fraction: the share of samples with ``|u - u_ref| > 2 m/s``,
+  ``|h - h_ref| > 2 m`` and ``|phi - phi_ref| > 0.1 rad`` against the guidance's and the
+  heading loop's own references (the ``d*`` columns are deviations from the autopilot's
+  reference trajectory, which approaches these references with the aircraft's dynamics).
+* Autopilot step time: median and 99th percentile of the wall time of one autopilot step
+  (both loops, everything the step does: observer, target, QPs, governor), ms.
+* Governed share: per loop, the share of log rows whose step's governor kappa was below 1.
+* Extra heading turns: heading change flown beyond the mission's planned turns, in full
+  turns: ``(sum |diff(psi_1s)| - planned) / (2 pi)`` with ``psi_1s`` the unwrapped heading
+  averaged over 1 s (turbulence does not count) and ``planned`` the sum of the absolute
+  bearing changes at the mission's interior waypoints (NaN when not given).
 """
 
 from __future__ import annotations
@@ -21,12 +33,19 @@ import numpy as np
 
 from campaigns.flight_log import FlightLog
 
-__all__ = ["DEVIATION_BOUNDS", "STRAIGHT_PHASE", "RunMetrics", "compute_metrics"]
+__all__ = ["DEVIATION_BOUNDS", "REFERENCE_BOUNDS", "STRAIGHT_PHASE", "RunMetrics",
+           "compute_metrics", "planned_turn_rad", "extra_heading_turns"]
 
 #: Table III: bound on |state - reference| for each deviation column of the log, SI.
 DEVIATION_BOUNDS: dict[str, float] = {
     "du_mps": 2.0, "dalpha_rad": 0.1, "dtheta_rad": 0.1, "dq_radps": 0.1, "dh_m": 2.0,
     "dv_mps": 2.0, "dp_radps": 0.1, "dr_radps": 0.1, "dphi_rad": 0.1,
+}
+
+#: Bounds on the state against the guidance's references: (state column, reference, bound).
+REFERENCE_BOUNDS: dict[str, tuple[str, str, float]] = {
+    "u": ("u_mps", "u_ref_mps", 2.0), "h": ("h_m", "h_ref_m", 2.0),
+    "phi": ("phi_rad", "phi_ref_rad", 0.1),
 }
 
 #: Code of the straight-leg phase in the log's ``phase`` column (``guidance.waypoints.Phase``).
@@ -63,6 +82,15 @@ class RunMetrics:
         Waypoints passed (see the module docstring).
     mission_completed : bool
         The guidance reported the mission done.
+    altitude_error_rms_m : float
+    reference_violation_fraction : dict
+        ``{"u", "h", "phi"}`` shares outside the bounds against the guidance's references.
+    step_median_ms, step_p99_ms : float
+        Autopilot step wall time (both loops), ms.
+    governed_share : dict
+        ``{"longitudinal", "lateral"}``: share of rows with kappa < 1.
+    extra_heading_turns : float
+        Heading change beyond the planned turns, full turns (module docstring).
     """
 
     sim_time_s: float
@@ -79,6 +107,12 @@ class RunMetrics:
     fallbacks: int
     waypoints_reached: int
     mission_completed: bool
+    altitude_error_rms_m: float = float("nan")
+    reference_violation_fraction: dict | None = None
+    step_median_ms: float = float("nan")
+    step_p99_ms: float = float("nan")
+    governed_share: dict | None = None
+    extra_heading_turns: float = float("nan")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -89,8 +123,27 @@ def _finite_or_nan(values: np.ndarray, fn) -> float:
     return float(fn(values)) if values.size else float("nan")
 
 
-def compute_metrics(log: FlightLog) -> RunMetrics:
-    """Metrics of a flight log (see the module docstring for each definition)."""
+def planned_turn_rad(north_m, east_m) -> float:
+    """Sum of the absolute bearing changes at the interior waypoints of a polyline, rad."""
+    n, e = np.asarray(north_m, float), np.asarray(east_m, float)
+    bearing = np.arctan2(np.diff(e), np.diff(n))
+    return float(np.sum(np.abs((np.diff(bearing) + np.pi) % (2.0 * np.pi) - np.pi)))
+
+
+def extra_heading_turns(psi_rad: np.ndarray, planned_rad: float, samples_per_s: int = 10
+                        ) -> float:
+    """Heading change flown beyond ``planned_rad``, in full turns (module docstring)."""
+    psi = np.unwrap(np.asarray(psi_rad, float))
+    k = len(psi) // samples_per_s
+    if k < 2 or not np.isfinite(planned_rad):
+        return float("nan")
+    mean_1s = psi[:k * samples_per_s].reshape(k, samples_per_s).mean(axis=1)
+    return float((np.sum(np.abs(np.diff(mean_1s))) - planned_rad) / (2.0 * np.pi))
+
+
+def compute_metrics(log: FlightLog, planned_turn: float = float("nan")) -> RunMetrics:
+    """Metrics of a flight log (see the module docstring for each definition);
+    ``planned_turn`` is the mission's :func:`planned_turn_rad`."""
     if len(log) == 0:
         raise ValueError("empty flight log")
     straight = log["phase"] == STRAIGHT_PHASE
@@ -104,6 +157,18 @@ def compute_metrics(log: FlightLog) -> RunMetrics:
     solves = solves[np.isfinite(solves) & (solves > 0)] * 1e3
     done = bool(log["mission_done"][-1] > 0)
     reached = int(log["waypoints_reached"][-1])
+    columns = set(log.columns)
+    ref_fraction = {name: float(np.mean(np.abs(log[col] - log[ref]) > bound))
+                    for name, (col, ref, bound) in REFERENCE_BOUNDS.items()}
+    per_step = np.array([])
+    if "qp_solves" in columns:
+        n_solves = log["qp_solves"]
+        ok = n_solves > 0
+        per_step = log["compute_s"][ok] / n_solves[ok] * 1e3
+    governed = None
+    if {"loop_long_kappa", "loop_lat_kappa"} <= columns:
+        governed = {"longitudinal": float(np.mean(log["loop_long_kappa"] < 1.0)),
+                    "lateral": float(np.mean(log["loop_lat_kappa"] < 1.0))}
     return RunMetrics(
         sim_time_s=float(log["time_s"][-1]),
         samples=len(log),
@@ -119,4 +184,10 @@ def compute_metrics(log: FlightLog) -> RunMetrics:
         fallbacks=int(np.sum(log["fallbacks"])),
         waypoints_reached=reached,
         mission_completed=done,
+        altitude_error_rms_m=float(np.sqrt(np.mean((log["h_m"] - log["h_ref_m"]) ** 2))),
+        reference_violation_fraction=ref_fraction,
+        step_median_ms=float(np.median(per_step)) if per_step.size else float("nan"),
+        step_p99_ms=float(np.percentile(per_step, 99)) if per_step.size else float("nan"),
+        governed_share=governed,
+        extra_heading_turns=extra_heading_turns(log["psi_rad"], planned_turn),
     )

@@ -24,7 +24,7 @@ import numpy as np
 
 from campaigns.flight_log import atomic_write_text
 from campaigns import loop_steps
-from campaigns.metrics import DEVIATION_BOUNDS, RunMetrics
+from campaigns.metrics import DEVIATION_BOUNDS, REFERENCE_BOUNDS, RunMetrics
 from campaigns.montecarlo import RunSpec
 from campaigns.settings import CampaignSettings
 
@@ -120,7 +120,9 @@ def completed_indices(out_dir: str | Path, runs: int) -> set[int]:
 
 _STATS_FIELDS = ("sim_time_s", "wall_time_s", "real_time_factor", "compute_per_sim_s",
                  "battery_used_pct", "battery_left_pct", "cte_rms_m", "cte_max_m",
-                 "qp_median_ms", "qp_p99_ms", "fallbacks", "waypoints_reached")
+                 "qp_median_ms", "qp_p99_ms", "fallbacks", "waypoints_reached",
+                 "altitude_error_rms_m", "step_median_ms", "step_p99_ms",
+                 "extra_heading_turns")
 
 
 def _stats(values: list) -> dict:
@@ -173,6 +175,20 @@ def summarize(out_dir: str | Path, settings: CampaignSettings) -> dict:
         name: (float(max(r["violation_max"][name] for r in completed)) if completed else None)
         for name in DEVIATION_BOUNDS
     }
+    # against the guidance's own references (u, h, phi), pooled and worst run
+    refs = [r for r in completed if r.get("reference_violation_fraction")]
+    w = np.array([r.get("samples", 0) for r in refs], dtype=float)
+    aggregate["reference_violation_fraction"] = {
+        name: (float(np.sum([r["reference_violation_fraction"][name] for r in refs] * w)
+                     / np.sum(w)) if w.sum() > 0 else None) for name in REFERENCE_BOUNDS}
+    aggregate["reference_violation_fraction_max"] = {
+        name: (float(max(r["reference_violation_fraction"][name] for r in refs))
+               if refs else None) for name in REFERENCE_BOUNDS}
+    gov = [r for r in completed if r.get("governed_share")]
+    wg = np.array([r.get("samples", 0) for r in gov], dtype=float)
+    aggregate["governed_share"] = {
+        loop: (float(np.sum([r["governed_share"][loop] for r in gov] * wg) / np.sum(wg))
+               if wg.sum() > 0 else None) for loop in ("longitudinal", "lateral")}
     steps = loop_steps.pooled([r["loop_steps"] for r in completed])
     aggregate["loop_steps"] = steps
     aggregate["loop_step_shares"] = loop_steps.shares(steps)

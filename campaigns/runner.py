@@ -93,7 +93,8 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
     except Exception as exc:  # noqa: BLE001 - a run's failure must not stop the campaign
         wall = time.perf_counter() - start
         partial = getattr(exc, "partial_log", None)
-        metrics = compute_metrics(partial) if partial is not None and len(partial) else None
+        metrics = (compute_metrics(partial, _planned_turn(settings))
+                   if partial is not None and len(partial) else None)
         frame = traceback.extract_tb(exc.__traceback__)[-1]
         reason = (f"{type(exc).__name__}: {exc} "
                   f"({Path(frame.filename).name}:{frame.lineno})")
@@ -104,13 +105,22 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
         if link is not None:
             link.close()
     wall = time.perf_counter() - start
-    metrics = compute_metrics(flight.log)
+    metrics = compute_metrics(flight.log, _planned_turn(settings))
     status, reason = COMPLETED, ""
     if settings.max_sim_time_s == 0 and not metrics.mission_completed:
         status = FAILED
         reason = (f"mission not finished after {metrics.sim_time_s:.0f} s simulated "
                   f"({metrics.waypoints_reached} waypoints reached)")
     return RunOutcome(RunRecord(spec, status, reason, wall, metrics, flight.extra), flight.log)
+
+
+def _planned_turn(settings: CampaignSettings) -> float:
+    """The mission's planned turning, rad (:func:`campaigns.metrics.planned_turn_rad`)."""
+    from campaigns import sil
+    from campaigns.metrics import planned_turn_rad
+
+    wps = sil.mission_for(settings.mission_path).waypoints
+    return planned_turn_rad([w.north_m for w in wps], [w.east_m for w in wps])
 
 
 @dataclass(frozen=True)

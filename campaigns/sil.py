@@ -274,6 +274,8 @@ def _log_row(row, s, ref, phi_ref, command, out, compute, solves, fallbacks, rea
             _status_code(lat.status), lat.iterations, lat.solve_time_s)
         row[c["loop_long_kind"]] = kind_code(lon.fallback_kind)
         row[c["loop_lat_kind"]] = kind_code(lat.fallback_kind)
+        row[c["loop_long_kappa"]] = getattr(lon, "kappa", 1.0)
+        row[c["loop_lat_kappa"]] = getattr(lat, "kappa", 1.0)
     else:
         row[c["qp_long_status"]:c["qp_lat_solve_s"] + 1] = (-1, 0, 0, -1, 0, 0)
         row[c["loop_long_kind"]] = row[c["loop_lat_kind"]] = NO_AUTOPILOT

@@ -31,7 +31,7 @@ RUNS = 3
 
 #: summary fields that are wall-clock measurements (differ between two runs of one seed)
 TIMING_KEYS = {"wall_time_s", "real_time_factor", "wall_per_sim", "compute_per_sim_s",
-               "qp_median_ms", "qp_p99_ms", "compute_s"}
+               "qp_median_ms", "qp_p99_ms", "compute_s", "step_median_ms", "step_p99_ms"}
 
 
 @pytest.fixture(scope="module")

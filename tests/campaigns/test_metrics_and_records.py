@@ -142,3 +142,18 @@ def test_summary_of_records_without_loop_steps(tmp_path):
                                                         "feedback": None},
                                        "lateral": {"hard": None, "soft": None,
                                                    "feedback": None}}
+
+
+def test_planned_turn_and_extra_heading_turns_closed_form():
+    import math
+
+    from campaigns.metrics import extra_heading_turns, planned_turn_rad
+
+    # an open square: three 90 degree corners
+    assert math.isclose(planned_turn_rad([0, 100, 100, 0, 0], [0, 0, 100, 100, 0]), 1.5 * math.pi)
+    # a heading that turns a whole circle more than the planned quarter turn
+    psi = np.linspace(0.0, 2.5 * math.pi, 1001)
+    psi = (psi + math.pi) % (2 * math.pi) - math.pi        # as logged: wrapped
+    extra = extra_heading_turns(psi, 0.5 * math.pi)
+    assert abs(extra - 1.0) < 0.03          # 1 s means lose half a second at each end
+    assert math.isnan(extra_heading_turns(psi, float("nan")))
