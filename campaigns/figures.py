@@ -28,7 +28,7 @@ from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from campaigns.flight_log import FlightLog, read_log  # noqa: E402
 from campaigns.loop_steps import KIND_CODES  # noqa: E402
-from campaigns.metrics import DEVIATION_BOUNDS  # noqa: E402
+
 from campaigns.records import run_paths  # noqa: E402
 from campaigns.settings import LOG_DT_S, CampaignSettings  # noqa: E402
 
@@ -93,10 +93,13 @@ def _tracks(logs, settings, path: Path) -> None:
     plt.close(fig)
 
 
-#: (deviation column, axis label, loop whose kind column marks it)
-_STATE_PANELS = (("du_mps", "u - u_ref [m/s]", "longitudinal"),
-                 ("dh_m", "h - h_ref [m]", "longitudinal"),
-                 ("dphi_rad", "phi - phi_ref [rad]", "lateral"))
+#: (state column, reference column, axis label, loop whose kind column marks it, bound):
+#: the state against the guidance's (u, h) and the heading loop's (phi) own references, as
+#: in the paper's figure, with Table III's bound (the log's ``d*`` columns are deviations from
+#: the autopilot's reference trajectory, which approaches these references)
+_STATE_PANELS = (("u_mps", "u_ref_mps", "u - u_ref [m/s]", "longitudinal", 2.0),
+                 ("h_m", "h_ref_m", "h - h_ref [m]", "longitudinal", 2.0),
+                 ("phi_rad", "phi_ref_rad", "phi - phi_ref [rad]", "lateral", 0.1))
 
 #: Log column of each loop's step kind.
 _KIND_COLUMNS = {"longitudinal": "loop_long_kind", "lateral": "loop_lat_kind"}
@@ -123,13 +126,13 @@ def _spans(time_s: np.ndarray, rows: np.ndarray) -> list[tuple[float, float]]:
             for a, b in zip(edges[::2], edges[1::2])]
 
 
-def _mark_kinds(ax, logs, column: str, loop: str) -> None:
-    """Mark the rows of ``column`` whose ``loop`` was served by a fallback."""
+def _mark_kinds(ax, logs, values: dict, loop: str) -> None:
+    """Mark the rows of each run's ``values`` whose ``loop`` was served by a fallback."""
     for kind, _label, color, style in _KIND_MARKS:
-        for log in logs.values():
+        for index, log in logs.items():
             rows = _kind_rows(log, loop, kind)
             if rows.any():
-                ax.plot(log["time_s"][rows], log[column][rows], ls="none", color=color,
+                ax.plot(log["time_s"][rows], values[index][rows], ls="none", color=color,
                         alpha=0.6, zorder=3, **style)
 
 
@@ -163,23 +166,23 @@ def _states(logs, settings, path: Path, shares: dict | None = None) -> None:
     n = len(_STATE_PANELS)
     fig, axes = plt.subplots(n + len(strips), 1, figsize=(10, 8 + 1.6 * len(strips)),
                              sharex=True, height_ratios=[3] * n + [1.2] * len(strips))
-    for ax, (column, label, loop) in zip(axes, _STATE_PANELS):
-        for log in logs.values():
-            ax.plot(log["time_s"], log[column], lw=0.5, alpha=0.7)
-        _mark_kinds(ax, logs, column, loop)
-        bound = DEVIATION_BOUNDS[column]
+    for ax, (column, ref, label, loop, bound) in zip(axes, _STATE_PANELS):
+        deviation = {i: log[column] - log[ref] for i, log in logs.items()}
+        for i, log in logs.items():
+            ax.plot(log["time_s"], deviation[i], lw=0.5, alpha=0.7)
+        _mark_kinds(ax, logs, deviation, loop)
         for sign in (-1, 1):
             ax.axhline(sign * bound, color="red", lw=2)
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
         # keep the bounds visible but let exceedances show
-        values = np.concatenate([log[column] for log in logs.values()])
+        values = np.concatenate(list(deviation.values()))
         span = max(1.5 * bound, float(np.nanpercentile(np.abs(values), 99.9)) * 1.1)
         ax.set_ylim(-span, span)
     for ax, loop in zip(axes[n:], strips):
         _kind_strip(ax, logs, loop, shares)
     axes[-1].set_xlabel("time [s]")
-    title = (f"{settings.scenario}: deviations from the reference, {len(logs)} runs; "
+    title = (f"{settings.scenario}: state against the guidance's references, {len(logs)} runs; "
              "red: Table III bounds")
     if marked:
         title += "\nmarked and barred: loop served by the soft QP (magenta), the feedback (black)"

@@ -80,8 +80,8 @@ def test_marks_one_point_per_row_served_by_each_fallback():
 
     logs = {0: kind_log(0), 1: kind_log(1)}
     fig, (lon, lat) = plt.subplots(2, 1)
-    _mark_kinds(lon, logs, "dh_m", "longitudinal")
-    _mark_kinds(lat, logs, "dphi_rad", "lateral")
+    _mark_kinds(lon, logs, {i: log["dh_m"] for i, log in logs.items()}, "longitudinal")
+    _mark_kinds(lat, logs, {i: log["dphi_rad"] for i, log in logs.items()}, "lateral")
 
     def points(ax, color):
         return sum(len(line.get_xdata()) for line in ax.lines if line.get_color() == color)
