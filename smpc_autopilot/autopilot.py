@@ -45,6 +45,7 @@ from .offset_free import (TRACKED_STATES, DisturbanceObserver, SteadyTarget,
                           coordinated_turn_disturbance)
 from .qp import LoopQP, SoftLoopQP, estimate_multiplier_bound
 from .reference_governor import govern
+from .uncertainty import hat_weights
 
 __all__ = ["AttitudeReference", "ActuatorCommand", "LoopStepRecord", "AutopilotOutput",
            "SMPCAutopilot", "LoopController", "step_both", "nominal_model", "loop_controllers"]
@@ -97,10 +98,15 @@ class AutopilotOutput:
 
 
 def nominal_model(loop) -> tuple[np.ndarray, np.ndarray]:
-    """The loop's model at the centre of the uncertainty box (the middle grid model of an
-    odd grid; the only model of a nominal design)."""
-    G = loop.A_grid.shape[0]
-    return np.asarray(loop.A_grid[G // 2], float), np.asarray(loop.B_grid[G // 2], float)
+    """The loop's model at the centre of the uncertainty box: the interpolant
+    (:func:`~smpc_autopilot.uncertainty.hat_weights`) at s = 0, which is the middle grid
+    model of an odd grid and the mean of the corners of an even one; the only model of a
+    nominal design."""
+    A, B = np.asarray(loop.A_grid, float), np.asarray(loop.B_grid, float)
+    if len(A) == 1:
+        return A[0], B[0]
+    lam = hat_weights(np.zeros((1, 3)), int(round(len(A) ** (1.0 / 3.0))))[0]
+    return np.einsum("g,gij->ij", lam, A), np.einsum("g,gij->ij", lam, B)
 
 
 #: Default time constant of the disturbance observer, s.

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linprog
 
-__all__ = ["InvariantSet", "maximal_rpi", "abs_rows_as_linear"]
+__all__ = ["InvariantSet", "maximal_rpi"]
 
 
 @dataclass(frozen=True)
@@ -54,21 +54,6 @@ class InvariantSet:
 
     def contains(self, x: np.ndarray, tol: float = 1e-9) -> bool:
         return bool(np.all(self.H @ x <= self.h + tol))
-
-
-def abs_rows_as_linear(a: np.ndarray, dabs: np.ndarray, beta: np.ndarray
-                       ) -> tuple[np.ndarray, np.ndarray]:
-    """``a_i' x + dabs_i' |x| <= beta_i`` as linear rows: one per sign pattern of the entries
-    with ``dabs != 0`` (the maximum over the patterns is the |.| term)."""
-    rows, rhs = [], []
-    for ai, di, bi in zip(np.atleast_2d(a), np.atleast_2d(dabs), np.atleast_1d(beta)):
-        nz = np.flatnonzero(di > 0)
-        for k in range(2 ** len(nz)):
-            sign = np.zeros(len(ai))
-            sign[nz] = [1.0 if (k >> i) & 1 else -1.0 for i in range(len(nz))]
-            rows.append(ai + di * sign)
-            rhs.append(bi)
-    return np.array(rows), np.array(rhs)
 
 
 def _implied(H: np.ndarray, h: np.ndarray, row: np.ndarray, rhs: float, bounds, tol: float

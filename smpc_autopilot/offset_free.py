@@ -22,20 +22,19 @@ is a first-order filter of the one-step residual (:class:`DisturbanceObserver`),
 
 (the estimation error decays as ``(1 - lambda)^k``), and the target calculation
 (:class:`SteadyTarget`) solves, for the tracked outputs ``y = C x`` (longitudinal u and h,
-lateral phi) and their wanted change per step ``dy``,
+lateral phi),
 
 .. math::
 
     \\begin{bmatrix} A_0 - I & B_0 \\\\ C & 0 \\end{bmatrix}
     \\begin{bmatrix} \\tilde x_s \\\\ \\tilde u_s \\end{bmatrix} =
-    \\begin{bmatrix} C' dy - \\hat d - d^{ff} \\\\ y_{ref} - C x_{op} \\end{bmatrix},
+    \\begin{bmatrix} - \\hat d - d^{ff} \\\\ y_{ref} - C x_{op} \\end{bmatrix},
 
 square (as many tracked outputs as inputs) and well conditioned for both loops of the
-MH850 (condition numbers about 40). With ``dy = 0`` it is the equilibrium at the reference;
-the lateral loop's ``dy = p_ref dt`` on phi gives the quasi-steady roll (v, p, r steady, phi
-moving at the bank reference's rate), and with ``phi`` held it is the steady coordinated
-turn of the model (sideslip, yaw rate, aileron). The regulated deviation is then
-``dx = x - (x_op + x_s)`` about the input ``u_op + u_s``.
+MH850 (condition numbers about 40): the equilibrium at the references, for a bank the
+steady coordinated turn of the model (sideslip, yaw rate, aileron). The autopilot's
+reference trajectory flies toward ``x_op + x_s`` with the input ``u_op + u_s``
+(:meth:`smpc_autopilot.autopilot.LoopController.track`).
 """
 
 from __future__ import annotations
@@ -124,14 +123,11 @@ class SteadyTarget:
         self._Minv = np.linalg.inv(M)
         self._rhs = np.zeros(n + m)
 
-    def solve(self, d: np.ndarray, y_offset: np.ndarray, dy: np.ndarray | None = None
-              ) -> tuple[np.ndarray, np.ndarray]:
+    def solve(self, d: np.ndarray, y_offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(x_s, u_s)`` about the operating point for the disturbance ``d`` (estimated plus
-        known), the tracked offsets ``y_offset = y_ref - C x_op`` and their change ``dy``."""
+        known) and the tracked offsets ``y_offset = y_ref - C x_op``."""
         rhs = self._rhs
         rhs[:self.n] = -d
-        if dy is not None:
-            rhs[self.idx] += dy
         rhs[self.n:] = y_offset
         sol = self._Minv @ rhs
         return sol[:self.n], sol[self.n:]

@@ -93,3 +93,15 @@ def test_lateral_tracks_a_bank_reference_to_the_model_s_steady_turn(small_design
     # a steady turn of the model: x = A x + B u (u the last command)
     u, _ = ctl.track(x, T.x_trim, T.u_trim, np.array([0.3]))
     np.testing.assert_allclose(A0 @ x + B0 @ (u - T.u_trim), x, atol=1e-4)
+
+
+def test_nominal_model_is_the_interpolant_at_the_centre(small_design):
+    import dataclasses
+
+    L = small_design.longitudinal
+    A0, B0 = nominal_model(L)
+    np.testing.assert_array_equal(A0, L.A_grid[len(L.A_grid) // 2])    # odd grid: centre
+    corners = dataclasses.replace(L, A_grid=L.A_grid[[0, 2, 6, 8, 18, 20, 24, 26]],
+                                  B_grid=L.B_grid[[0, 2, 6, 8, 18, 20, 24, 26]])
+    A2, _ = nominal_model(corners)                                     # even grid: the mean
+    np.testing.assert_allclose(A2, corners.A_grid.mean(axis=0), rtol=1e-12)

@@ -1,6 +1,6 @@
 import numpy as np
 
-from smpc_autopilot.invariant import abs_rows_as_linear, maximal_rpi
+from smpc_autopilot.invariant import maximal_rpi
 
 X1 = (np.array([[1.0], [-1.0]]), np.array([1.0, 1.0]))
 
@@ -33,12 +33,3 @@ def test_maximal_rpi_of_a_switched_rotation_is_invariant(rng):
             for a in A:
                 for w in ([d[0], d[1]], [-d[0], d[1]], [d[0], -d[1]], [-d[0], -d[1]]):
                     assert O.contains(a @ x + np.array(w), tol=1e-6)
-
-
-def test_abs_rows_as_linear_is_the_max_over_sign_patterns(rng):
-    a, dabs, beta = np.array([0.3, -0.2, 0.1]), np.array([0.1, 0.0, 0.05]), 1.0
-    H, h = abs_rows_as_linear(a, dabs, np.array([beta]))
-    assert H.shape == (4, 3)       # 2 entries with |.|: 4 sign patterns
-    for _ in range(100):
-        x = rng.uniform(-3, 3, 3)
-        assert np.isclose(np.max(H @ x), a @ x + dabs @ np.abs(x))

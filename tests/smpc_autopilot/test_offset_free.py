@@ -22,15 +22,6 @@ def test_target_is_an_equilibrium_with_the_tracked_values(rng):
     assert xs[0] == pytest.approx(0.3) and xs[4] == pytest.approx(-1.0)
 
 
-def test_target_with_a_wanted_change_moves_only_the_tracked_state(rng):
-    A, B = _model(rng)
-    tgt = SteadyTarget(A, B, ("v", "p", "r", "phi"), ("phi",))
-    xs, us = tgt.solve(np.zeros(4), np.array([0.1]), dy=np.array([0.02]))
-    nxt = A @ xs + B @ us
-    np.testing.assert_allclose(nxt[:3], xs[:3], atol=1e-12)
-    assert nxt[3] - xs[3] == pytest.approx(0.02)
-
-
 def test_target_rejects_a_wrong_number_of_tracked_states(rng):
     A, B = _model(rng)
     with pytest.raises(ValueError, match="tracked states"):
