@@ -76,11 +76,14 @@ class RunOutcome:
 
 def execute_run(settings: CampaignSettings, spec: RunSpec,
                 fault: FaultInjection | None = None,
-                telemetry: TelemetryRequest | None = None) -> RunOutcome:
+                telemetry: TelemetryRequest | None = None, design=None) -> RunOutcome:
     """Fly one run in this process; any exception becomes a failed record with its reason.
-    With ``telemetry``, run 0 is streamed over MAVLink while it flies."""
+    With ``telemetry``, run 0 is streamed over MAVLink while it flies. ``design`` is the
+    campaign's offline design, shipped by the main process (None: this process loads it)."""
     from campaigns import sil
 
+    if design is not None:
+        sil.install_design(settings.controller, settings.controller_dt_s, design)
     start = time.perf_counter()
     broken = fault is not None and fault.run_index == spec.index
     link = None
@@ -145,6 +148,14 @@ def _store(out_dir: Path, outcome: RunOutcome) -> dict:
     return outcome.record.to_dict()
 
 
+def _install_design(settings: CampaignSettings, design) -> None:
+    """Process-pool initializer: the main process's design, once per worker."""
+    if design is not None:
+        from campaigns import sil
+
+        sil.install_design(settings.controller, settings.controller_dt_s, design)
+
+
 def default_workers() -> int:
     """All cores this process may use."""
     try:
@@ -181,18 +192,21 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
     specs = draw_runs(settings)
     done = completed_indices(out_dir, settings.runs)
     todo = [spec for spec in specs if spec.index not in done]
+    design = None
     if todo:
         from campaigns import sil
 
-        sil.prepare(settings)
+        design = sil.prepare(settings)  # computed once here, shipped to every worker
     progress = Progress(settings.runs, skipped=len(done), stream=progress_stream)
     try:
         if dask_client is not None:
             from distributed import as_completed as dask_as_completed
 
+            shipped = (None if design is None
+                       else dask_client.scatter(design, broadcast=True, hash=False))
             futures = dask_client.map(execute_run, [settings] * len(todo), todo,
                                       [fault] * len(todo), [telemetry] * len(todo),
-                                      pure=False)
+                                      [shipped] * len(todo), pure=False)
             for future in dask_as_completed(futures):
                 progress.update(_store(out_dir, future.result()))
         elif (workers or default_workers()) == 1 or len(todo) <= 1:
@@ -201,7 +215,8 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
                                                             telemetry)))
         else:
             n = min(workers or default_workers(), len(todo))
-            with ProcessPoolExecutor(max_workers=n) as pool:
+            with ProcessPoolExecutor(max_workers=n, initializer=_install_design,
+                                     initargs=(settings, design)) as pool:
                 futures = {pool.submit(execute_run, settings, spec, fault, telemetry): spec
                            for spec in todo}
                 for future in as_completed(futures):

@@ -86,9 +86,25 @@ def time_cap_s(settings: CampaignSettings, spec: RunSpec, mission) -> float:
     return 2.0 * path_length_m(mission) / speed + 600.0
 
 
+def design_for(controller: str, dt_s: float):
+    """The offline design this process flies ``controller`` at ``dt_s`` with (None for the
+    LQMPC, which has none); computed or read from the cache once per process."""
+    key = (controller, round(dt_s, 6))
+    if key not in _DESIGNS:
+        make_autopilot(controller, dt_s)
+    return _DESIGNS[key]
+
+
+def install_design(controller: str, dt_s: float, design) -> None:
+    """Use ``design`` for ``controller`` at ``dt_s`` in this process (a campaign's workers
+    get the design its main process computed, so that no worker computes or reads it)."""
+    _DESIGNS[(controller, round(dt_s, 6))] = design
+
+
 def make_autopilot(controller: str, dt_s: float):
     """A fresh autopilot (fresh solver state: a run never depends on the runs before it in
-    the same worker); the offline design is loaded once per process."""
+    the same worker); the offline design is loaded once per process, unless the campaign
+    installed it (:func:`install_design`)."""
     key = (controller, round(dt_s, 6))
     if key not in _DESIGNS:
         if controller == "smpc":
@@ -141,12 +157,13 @@ def plant_settings_for(settings: CampaignSettings, spec: RunSpec, mission):
     )
 
 
-def prepare(settings: CampaignSettings) -> None:
+def prepare(settings: CampaignSettings):
     """Load the mission and the offline design into this process's caches (the campaign's
-    main process does this once before its workers start: forked workers inherit them,
-    and no two workers race to compute a missing design)."""
+    main process does this once before its workers start, so that no two workers race to
+    compute a missing design); returns the design, which the campaign ships to its
+    workers (:func:`install_design`)."""
     mission_for(settings.mission_path)
-    make_autopilot(settings.controller, settings.controller_dt_s)
+    return design_for(settings.controller, settings.controller_dt_s)
 
 
 def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,

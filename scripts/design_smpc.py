@@ -3,7 +3,7 @@
 
     python scripts/design_smpc.py [--epsilon 0.05 --delta 1e-3 --horizon 15] [--settings f.toml]
                                   [--samples N] [--reduction compress|exact] [--noise-scale S]
-                                  [--cache-dir .cache/smpc] [--no-cache] --json
+                                  [--cache-dir DIR] [--no-cache] --json
 
 Bad settings exit 2 with one line on stderr, nothing written.
 """
@@ -33,7 +33,8 @@ def main(argv=None) -> int:
     p.add_argument("--reduction", choices=("compress", "exact"))
     p.add_argument("--noise-scale", type=float)
     p.add_argument("--seed", type=int)
-    p.add_argument("--cache-dir", type=Path, default=Path(".cache/smpc"))
+    p.add_argument("--cache-dir", type=Path, default=None,
+                   help="design cache (default: $MH850_CACHE_DIR or ~/.cache/mh850/smpc)")
     p.add_argument("--no-cache", action="store_true", help="recompute even if cached")
     p.add_argument("--json", action="store_true", help="print the JSON record")
     args = p.parse_args(argv)

@@ -55,6 +55,15 @@ def _replay(loop, dx_seq: np.ndarray) -> dict:
         sols[backend] = np.array(vs)
     d = np.abs(sols["piqp"] - sols["daqp"])
     out["max_abs_v_difference"] = float(np.nanmax(d)) if np.any(np.isfinite(d)) else None
+    # the applied input v_0 at the default tolerance against a tight (1e-11) piqp solve
+    tight = LoopQP(loop, "piqp")
+    tight.backend.solver.settings.eps_abs = 1e-11
+    tight.backend.solver.settings.eps_rel = 1e-12
+    v_tight = np.array([s.v if s.ok else np.full(tight.nv, np.nan)
+                        for s in (tight.solve(dx) for dx in dx_seq)])
+    d0 = np.abs(sols["piqp"][:, :loop.m] - v_tight[:, :loop.m])
+    out["max_abs_v0_difference_to_tight"] = (float(np.nanmax(d0)) if np.any(np.isfinite(d0))
+                                             else None)
     out["ratio_piqp_over_daqp_median"] = out["piqp"]["median_ms"] / out["daqp"]["median_ms"]
     out["ratio_piqp_over_daqp_p99"] = out["piqp"]["p99_ms"] / out["daqp"]["p99_ms"]
     return out
@@ -178,7 +187,7 @@ def _method_comparison(settings: SMPCSettings, provider, cache_dir, rng, horizon
 
 
 def run_benchmarks(settings: SMPCSettings | None = None, models_provider=None,
-                   cache_dir=".cache/smpc", recompute: bool = False, qp_steps: int = 2000,
+                   cache_dir=None, recompute: bool = False, qp_steps: int = 2000,
                    closed_loop_steps: int = 3000, lqmpc_seconds: float = 10.0,
                    conservatism_samples: int = 500, conservatism_points: int = 10,
                    exact_count_rays: int = 2000, exact_count_groups: int = 2,
@@ -281,7 +290,8 @@ def format_benchmarks(r: dict) -> str:
                      f"{on['piqp']['p99_ms']:.3f} ms | DAQP median {on['daqp']['median_ms']:.3f} ms "
                      f"p99 {on['daqp']['p99_ms']:.3f} ms | ratio piqp/DAQP "
                      f"{on['ratio_piqp_over_daqp_median']:.2f} (median) "
-                     f"{on['ratio_piqp_over_daqp_p99']:.2f} (p99) | max |dv| {on['max_abs_v_difference']}")
+                     f"{on['ratio_piqp_over_daqp_p99']:.2f} (p99) | max |dv| {on['max_abs_v_difference']}"
+                     f" | max |dv_0| to a 1e-11 solve {on['max_abs_v0_difference_to_tight']}")
         lines.append(f"    thread CPU time (immune to other processes): piqp median "
                      f"{on['piqp']['thread_cpu_median_ms']:.3f} p99 {on['piqp']['thread_cpu_p99_ms']:.3f} ms"
                      f" | DAQP median {on['daqp']['thread_cpu_median_ms']:.3f} p99 "

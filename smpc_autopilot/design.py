@@ -12,9 +12,11 @@ states, inputs and terminal set plus the first-step robust set D_R, and reduces 
 (t is the auxiliary bound of |v| used by the compression; for the exact method G_t = 0)
 and is valid while |dx| <= dx_domain (outside it the autopilot uses its fallback).
 
-The result is stored in ``<cache_dir>/<sha256>.npz``, keyed by a hash of the settings, of the
+The result is stored in ``<cache_dir>/<sha256>.npz``, keyed by a hash of every setting, of the
 source of this package's offline modules and of the aircraft (the linear-model provider's
-``fingerprint``, or the linear models themselves); the same settings load it back.
+``fingerprint``, or the linear models themselves); the same settings load it back. The
+default ``cache_dir`` is a per-user folder (:func:`default_cache_dir`), not the working
+directory, so that a campaign started from any folder, or a Dask worker, finds it.
 """
 
 from __future__ import annotations
@@ -42,7 +44,17 @@ from .trim_schedule import TrimSchedule, trim_schedule_from_provider
 __all__ = ["LoopDesign", "SMPCDesign", "design_smpc", "design_loop", "default_models_provider",
            "DEFAULT_CACHE_DIR", "loop_limits"]
 
-DEFAULT_CACHE_DIR = Path(".cache/smpc")
+def default_cache_dir() -> Path:
+    """The per-user design cache: ``$MH850_CACHE_DIR`` if set, else
+    ``$XDG_CACHE_HOME/mh850/smpc``, else ``~/.cache/mh850/smpc``."""
+    explicit = os.environ.get("MH850_CACHE_DIR")
+    if explicit:
+        return Path(explicit)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "mh850" / "smpc"
+
+
+DEFAULT_CACHE_DIR = None  # resolved per call by default_cache_dir()
 _OFFLINE_MODULES = ("settings.py", "uncertainty.py", "gain.py", "cost.py", "sampling.py",
                     "tightening.py", "reduction.py", "design.py", "trim_schedule.py")
 _ARRAYS = ("K", "P", "P_expected", "S", "G_v", "G_t", "G_x", "G_ax", "h", "v_lo", "v_hi",
@@ -522,7 +534,8 @@ def _load(path: Path, settings: SMPCSettings, key: str) -> SMPCDesign:
 
 
 def design_smpc(settings: SMPCSettings | None = None, models_provider=None,
-                cache_dir: str | Path = DEFAULT_CACHE_DIR, use_cache: bool = True) -> SMPCDesign:
+                cache_dir: str | Path | None = DEFAULT_CACHE_DIR, use_cache: bool = True
+                ) -> SMPCDesign:
     """The whole offline step for both loops (cached); see the module docstring.
 
     Parameters
@@ -533,7 +546,8 @@ def design_smpc(settings: SMPCSettings | None = None, models_provider=None,
         ``.longitudinal`` / ``.lateral``; default :func:`default_models_provider` (JSBSim). An
         attribute ``fingerprint`` (str) identifies it in the cache key; without one the
         grid models are computed and hashed.
-    cache_dir : path
+    cache_dir : path, optional
+        Default: :func:`default_cache_dir`.
     use_cache : bool
         False: always recompute (the file is still written).
     """
@@ -543,7 +557,7 @@ def design_smpc(settings: SMPCSettings | None = None, models_provider=None,
     key_src = json.dumps({"settings": settings.to_dict(), "models": fp, "code": _source_hash()},
                          sort_keys=True)
     key = hashlib.sha256(key_src.encode()).hexdigest()[:24]
-    path = Path(cache_dir) / f"{key}.npz"
+    path = Path(cache_dir if cache_dir is not None else default_cache_dir()) / f"{key}.npz"
     if use_cache and path.exists():
         return _load(path, settings, key)
     t0 = time.perf_counter()

@@ -34,6 +34,13 @@ __all__ = ["QPSolution", "QPData", "LoopQP", "SoftLoopQP", "make_backend", "BACK
 
 BACKENDS = ("piqp", "daqp")
 
+#: piqp's absolute tolerance (relative: a tenth of it). Chosen from the actuators'
+#: resolution: a 1 us step of a 1000 us servo or ESC pulse is 1e-3 of the range, and at 1e-8
+#: the first-step input differs from a 1e-11 solve by at most 1e-4 (throttle) and 3e-6
+#: (elevator, aileron) over a flight's QP sequence (``scripts/benchmark.py --only smpc``
+#: reports it as ``max_abs_v0_difference_to_tight``). Looser tolerances save no iterations.
+PIQP_EPS_ABS = 1e-8
+
 
 @dataclass(frozen=True)
 class QPData:
@@ -156,12 +163,13 @@ class _PiqpBackend:
         s = self.solver.settings
         s.verbose = False
         s.compute_timings = False
-        # tight: the cost is flat along the cheap elevator directions (R = 3e-3), so v is
-        # only as accurate as the optimality tolerance allows
-        s.eps_abs = 1e-11
-        s.eps_rel = 1e-12
+        s.eps_abs = PIQP_EPS_ABS
+        s.eps_rel = PIQP_EPS_ABS * 0.1
         s.max_iter = 100
         s.num_threads = 1        # one core: the SIL loop and its neighbours share the machine
+        # only c and h change between solves: the Ruiz scaling of H and G computed at setup
+        # stays valid, and recomputing it per update cost 5-20 % of a solve
+        s.preconditioner_reuse_on_update = True
         self.qp = qp
         self._first = True
         self.multipliers = None

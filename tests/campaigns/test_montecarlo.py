@@ -58,3 +58,26 @@ def test_runspec_pickles():
     spec = draw_runs(_settings(runs=1))[0]
     assert isinstance(spec, RunSpec)
     assert pickle.loads(pickle.dumps(spec)) == spec
+
+
+def test_a_run_flies_the_design_the_campaign_shipped(monkeypatch):
+    """execute_run installs the main process's design instead of loading one (workers of a
+    pool or a Dask cluster never compute or read the design)."""
+    from campaigns import runner, sil
+    from campaigns.montecarlo import draw_runs
+    from campaigns.settings import CampaignSettings
+
+    settings = CampaignSettings(scenario="landslide", mission_path="campaigns/landslide.plan",
+                                runs=1, max_sim_time_s=0.5)
+    shipped = object()
+    seen = {}
+
+    def fake_fly(s, spec, fault=None, observer=None):
+        seen["design"] = sil.design_for(s.controller, s.controller_dt_s)
+        raise RuntimeError("stop after the design lookup")
+
+    monkeypatch.setattr(sil, "_DESIGNS", {})
+    monkeypatch.setattr(sil, "fly", fake_fly)
+    outcome = runner.execute_run(settings, draw_runs(settings)[0], design=shipped)
+    assert seen["design"] is shipped
+    assert "stop after the design lookup" in outcome.record.reason

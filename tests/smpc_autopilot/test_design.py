@@ -132,3 +132,15 @@ def test_more_cells_are_less_conservative(small_settings, tmp_path):
                          d.lateral.info["feasible_share_quarter_box"]]
     assert shares[4][0] >= shares[1][0] - 0.02 and shares[4][1] >= shares[1][1] - 0.02
     assert sum(shares[4]) > sum(shares[1])
+
+
+def test_default_cache_dir_is_per_user_not_the_working_directory(monkeypatch, tmp_path):
+    from smpc_autopilot.design import default_cache_dir
+
+    monkeypatch.delenv("MH850_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert default_cache_dir() == tmp_path / "xdg" / "mh850" / "smpc"
+    monkeypatch.setenv("MH850_CACHE_DIR", str(tmp_path / "mine"))
+    assert default_cache_dir() == tmp_path / "mine"
+    monkeypatch.chdir(tmp_path)
+    assert default_cache_dir().is_absolute()
