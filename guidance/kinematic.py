@@ -14,6 +14,7 @@ is what the tests fly the missions with, and what ``scripts/plot_mission.py`` dr
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -134,6 +135,8 @@ class KinematicFlight:
         The no-correction zone the flight was flown with, m.
     update_s : float
         Mean wall time of one guidance update, s.
+    lead_delays_s : dict of int to float
+        The lead turns' delays the guidance learnt, s, by turn angle (deg).
     """
 
     time_s: np.ndarray
@@ -151,6 +154,7 @@ class KinematicFlight:
     done: bool
     max_acceptable_cte_m: float
     update_s: float
+    lead_delays_s: dict[int, float] = dataclasses.field(default_factory=dict)
 
     @property
     def duration_s(self) -> float:
@@ -260,4 +264,5 @@ def fly_mission(mission, settings: GuidanceSettings | None = None, *,
     ints = table[:, 8:].astype(int)
     return KinematicFlight(*(table[:, j] for j in range(8)), ints[:, 0], ints[:, 1], ints[:, 2],
                            tuple(guidance.reach_events), guidance.done,
-                           settings.max_acceptable_cte_m, spent / max(len(rows), 1))
+                           settings.max_acceptable_cte_m, spent / max(len(rows), 1),
+                           guidance.lead_delays_s)

@@ -58,12 +58,35 @@ class GuidanceSettings:
     turn_exit_tolerance_deg : float
         A turn without a plan (less than 1 deg of heading to change at the waypoint) ends
         when the course is within this angle of the commanded course.
+    lead_turns : bool
+        Start the turn at a corner before its waypoint is reached, at the lead point from
+        which one turn at the turn-rate limit ends on the next leg (about
+        ``R tan(dpsi / 2)`` before the corner, ``R`` the turn radius): the corner is flown as
+        an arc tangent to both legs, without overshoot. False turns only once the waypoint is
+        reached, as the paper's sequence reads: a turn of 90 deg or more then overshoots the
+        next leg and comes back to it (an "S").
     heading_lag_s : float
         Time constant with which the aircraft's heading follows the heading reference (the
         heading loop and the roll response together), s: the turn planner's model of the
         aircraft; 0 plans as if the aircraft flew the reference exactly. The default fits
         the kinematic aircraft of :mod:`guidance.kinematic` (roll lag 0.3 s) under the
         default heading loop: planned turns then land within about 1 m of the line.
+    lead_delay_s : float
+        How long the aircraft's path in a lead turn (``lead_turns``) trails the reference's,
+        s, at the start of a flight: the turn starts this much earlier than one flown exactly
+        on the reference would. A single turn from straight flight ends with the aircraft
+        nearly caught up with the reference (the heading loop's feedforward and integral
+        take out the lag of the roll-in), so the delay is small, unlike ``heading_lag_s``:
+        0 fits the kinematic aircraft; the JSBSim MH850 under the SMPC, whose flight path
+        also trails its nose in a banked turn, lands a 90 deg turn 2 to 3 m past the line
+        with 0 (and a 135 deg one 3 to 4 m short: see ``lead_delay_gain``).
+    lead_delay_gain : float
+        Share of each lead turn's measured delay taken into the delay of its class (turns
+        of about 45, 90 and 135 deg learn apart), 0 to 1: after every lead turn of 30 to
+        150 deg (``sin|dpsi| > 0.5``) the guidance follows the aircraft's offset from the
+        path planned for it, past the line; 5 s after the turn that offset (or, if the
+        aircraft left the no-correction zone meanwhile, the farthest it got less half the
+        zone) over ``V sin|dpsi|`` is that turn's delay. 0 keeps ``lead_delay_s``.
     airspeed_rate_limit_mps2 : float
         Rate limit of the airspeed reference, m/s^2.
     climb_rate_limit_mps : float
@@ -98,7 +121,10 @@ class GuidanceSettings:
     max_intercept_deg: float = 45.0
     turn_rate_limit_dps: float = 20.0
     turn_exit_tolerance_deg: float = 10.0
+    lead_turns: bool = True
     heading_lag_s: float = 0.45
+    lead_delay_s: float = 0.0
+    lead_delay_gain: float = 0.5
     airspeed_rate_limit_mps2: float = 0.5
     climb_rate_limit_mps: float = 2.0
     wind_correction: bool = True
@@ -132,6 +158,12 @@ class GuidanceSettings:
                      "heading_lag_s"):
             if getattr(self, name) < 0:
                 raise SettingsError(f"{name}: expected a value >= 0, got {getattr(self, name)!r}")
+        if not 0 <= self.lead_delay_gain <= 1:
+            raise SettingsError(
+                f"lead_delay_gain: expected 0 <= value <= 1, got {self.lead_delay_gain!r}")
+        if not -2 <= self.lead_delay_s <= 2:
+            raise SettingsError(
+                f"lead_delay_s: expected -2 <= value <= 2, got {self.lead_delay_s!r}")
         if not 0 < self.max_intercept_deg < 90:
             raise SettingsError(
                 f"max_intercept_deg: expected 0 < value < 90, got {self.max_intercept_deg!r}")

@@ -1,5 +1,11 @@
 """Turn planning: which way, and how far, to turn so the aircraft lands on the next line.
 
+At an ordinary corner the guidance starts one turn at its lead point, before the waypoint
+is reached (:mod:`guidance.waypoints`): :func:`lead_distance_m` says from where to look,
+and :func:`single_turn` predicts where a plain turn started now ends, so the turn starts
+when that is on the next line. The rest of this module plans a turn from where a waypoint
+is reached, for the turns a lead turn cannot fly.
+
 When a waypoint is reached the aircraft is still on the old leg, up to 20 m (the proximity
 radius) before the corner, and its turn radius is about 40 m. Turning straight toward the
 new course ("C") then overshoots the new line; between the paddy field's lines, 20 m
@@ -52,8 +58,8 @@ from guidance.angles import wrap_pi
 from guidance.cross_track import Leg
 from guidance.smoother import track_heading
 
-__all__ = ["TurnExecution", "TurnModel", "TurnPlan", "heading_for_course", "plan_turn",
-           "predict_turn", "revise_turn"]
+__all__ = ["PathOffset", "TurnExecution", "TurnModel", "TurnPlan", "heading_for_course",
+           "lead_distance_m", "plan_turn", "predict_turn", "revise_turn", "single_turn"]
 
 _TWO_PI = 2.0 * math.pi
 #: A sweep counts as done within this angle of its end, rad (the tracker's linear zone
@@ -174,6 +180,51 @@ def _leg_heading(leg: Leg, model: TurnModel) -> float:
     """Heading that flies the leg's course in the model's wind."""
     return heading_for_course(leg.course_rad, model.wind_north_mps, model.wind_east_mps,
                               model.airspeed_mps)
+
+
+def lead_distance_m(turn_rad: float, model: TurnModel) -> float:
+    """Nominal lead of a corner: how far before it a plain turn must start to end on the next
+    leg, m.
+
+    A constant-rate arc of radius ``R = V / r_max`` tangent to both legs starts
+    ``R tan(|dpsi| / 2)`` before the corner. The reference reaches the rate limit only after
+    ``r_max / a_max`` (1.8 s at the defaults) and the aircraft follows it ``heading_lag_s``
+    behind, so the turn starts earlier by about ``V (r_max / (2 a_max) + heading_lag_s)``.
+    The guidance predicts the turn from there on (:func:`single_turn`) to find the
+    exact start; this only says when to begin predicting.
+    """
+    r_max, v = model.turn_rate_limit_radps, model.airspeed_mps
+    half = min(abs(turn_rad), math.radians(179.0)) / 2.0
+    return v / r_max * math.tan(half) + v * (
+        0.5 * r_max / model.turn_acceleration_limit_radps2 + model.heading_lag_s)
+
+
+def single_turn(north_m: float, east_m: float, heading_rad: float, rate_radps: float,
+                leg: Leg, model: TurnModel,
+                aircraft_heading_rad: float | None = None) -> tuple[TurnPlan, float, float] | None:
+    """The plain turn onto the heading of ``leg`` started now, and how far short of its line
+    it ends.
+
+    Parameters are those of :func:`plan_turn`.
+
+    Returns
+    -------
+    tuple or None
+        ``(plan, margin_m, along_m)``: the one-sweep plan; the distance by which it ends
+        short of the line (on the side the aircraft is on now), m, negative when it ends past
+        the line; and how far along the leg it ends, m. None when there is less than 1 deg to
+        turn.
+    """
+    to_go = wrap_pi(_leg_heading(leg, model) - heading_rad)
+    if abs(to_go) < DONE_RAD:
+        return None
+    sweeps = ((1 if to_go > 0 else -1, abs(to_go)),)
+    n, e, duration = predict_turn(north_m, east_m, heading_rad, rate_radps, sweeps, model,
+                                  aircraft_heading_rad)
+    y_start, y_end = leg.cross_track_m(north_m, east_m), leg.cross_track_m(n, e)
+    margin = y_end if y_start > 0 else -y_end if y_start < 0 else -abs(y_end)
+    along = leg.along_track_m(n, e)
+    return TurnPlan(sweeps, y_end, duration - along / model.airspeed_mps), margin, along
 
 
 def plan_turn(north_m: float, east_m: float, heading_rad: float, rate_radps: float, leg: Leg,
@@ -340,13 +391,17 @@ class TurnExecution:
         The smoother's heading now.
     revised : bool, optional
         The plan is already a revision (see :attr:`due_for_revision`).
+    lead : bool, optional
+        The plan is a lead turn, started before its waypoint is reached.
     """
 
-    __slots__ = ("plan", "revised", "_index", "_swept", "_last")
+    __slots__ = ("plan", "revised", "lead", "_index", "_swept", "_last")
 
-    def __init__(self, plan: TurnPlan, heading_rad: float, revised: bool = False) -> None:
+    def __init__(self, plan: TurnPlan, heading_rad: float, revised: bool = False,
+                 lead: bool = False) -> None:
         self.plan = plan
         self.revised = revised
+        self.lead = lead
         self._index = 0
         self._swept = 0.0
         self._last = heading_rad
@@ -385,3 +440,49 @@ class TurnExecution:
             direction = self.plan.sweeps[self._index][0]
             self._swept += direction * wrap_pi(heading_rad - self._last)
         self._last = heading_rad
+
+
+class PathOffset:
+    """Where the aircraft is from where a heading reference would have taken it, m.
+
+    A virtual aircraft starts where the aircraft is and flies the headings it is given
+    exactly, as :func:`predict_turn` has it without lag: each guidance period from
+    ``psi_k`` to ``psi_k + r_k dt`` at the airspeed ``V``, drifting with the wind ``w``
+    estimated at the start:
+
+        p_ref += (V u(psi_k + r_k dt / 2) + w) dt,
+
+    ``u`` the (north, east) unit vector of a heading. The offset is the aircraft's position
+    less ``p_ref``: its lag behind the reference, and whatever else the prediction does
+    not model (the flight path of a banked aircraft trails its nose by about
+    ``alpha sin(phi)``, 2 deg in the MH850's turns; a different airspeed). The guidance
+    gives it a lead turn's reference, then the turn's final heading: the path planned for
+    the aircraft, whatever the straight phase corrects afterwards. Call :meth:`given` once a
+    period.
+
+    Parameters
+    ----------
+    north_m, east_m : float
+        The aircraft's position at the start, m.
+    wind_north_mps, wind_east_mps : float
+        The wind estimate at the start, m/s.
+    """
+
+    __slots__ = ("_east", "_north", "_wind_east", "_wind_north")
+
+    def __init__(self, north_m: float, east_m: float, wind_north_mps: float = 0.0,
+                 wind_east_mps: float = 0.0) -> None:
+        self._north, self._east = north_m, east_m
+        self._wind_north, self._wind_east = wind_north_mps, wind_east_mps
+
+    def given(self, reference_rad: float, rate_radps: float, airspeed_mps: float,
+              dt: float) -> None:
+        """The virtual aircraft flies the heading ``reference_rad``, turning at
+        ``rate_radps``, for the next ``dt``."""
+        mid = reference_rad + 0.5 * rate_radps * dt
+        self._north += (airspeed_mps * math.cos(mid) + self._wind_north) * dt
+        self._east += (airspeed_mps * math.sin(mid) + self._wind_east) * dt
+
+    def offset_m(self, north_m: float, east_m: float) -> tuple[float, float]:
+        """The aircraft at ``(north_m, east_m)`` less the virtual aircraft, (north, east) m."""
+        return north_m - self._north, east_m - self._east

@@ -6,18 +6,55 @@ position, ground velocity and heading in the local frame and gives the reference
 as in the paper's "Guidance Algorithm":
 
 * **approach**: from where the guidance is engaged to the first waypoint;
-* **turn**: when a waypoint is reached, onto the next leg at the turn-rate limit. The turn
-  is planned (:mod:`guidance.turns`): one turn toward the leg when that lands on its line,
-  else away-then-back, which lands on it (an "S" at an ordinary corner, the wide "bulb"
-  turn between the paddy field's lines 20 m apart); the smoother flies it;
+* **turn**: onto the next leg at the turn-rate limit, from the corner's *lead point*
+  (``lead_turns``, below) or, where no lead turn fits, when the waypoint is reached. A
+  turn planned at the waypoint (:mod:`guidance.turns`) is one turn toward the leg when
+  that lands on its line, else away-then-back, which lands on it (an "S" at a corner of
+  90 deg or more, the wide "bulb" turn between the paddy field's lines 20 m apart); the
+  smoother flies it;
 * **straight**: along the leg, with the cross-track correction acting only outside the
   no-correction zone ``|CTE| <= max_acceptable_cte_m``;
 * **done**: after the last waypoint (unless ``loop``), holding the last leg's line.
 
-Waypoint reached: inside the proximity circle, or, outside a planned turn, past its
-"finish line" (the normal to the leg through it, ``along-track >= leg length``). The second
-test keeps a waypoint that the aircraft cannot enter from being circled: with a 20 m circle
-and a turn radius near 40 m, a pure pursuit of a waypoint close abeam orbits it forever.
+Lead turns. Reached at the circle, 20 m before a 90 deg corner, a turn of radius
+``R = V / turn_rate_limit`` (38.7 m) cannot land on the next line: it ends about 20 m
+beyond it, and landing needs an "S" that passes the next course by 40 deg and comes back.
+So the turn at a corner of ``dpsi`` starts earlier: from about ``R tan(|dpsi| / 2)`` plus
+the roll-in before the corner (:func:`guidance.turns.lead_distance_m`, plus the circle's
+radius as a margin) the guidance predicts each period where one turn started now would
+end (:func:`guidance.turns.single_turn`, the smoother's own tracker), and starts it at
+the period whose prediction ends nearest to the next line: 51 m before a 90 deg corner.
+The corner is flown as an arc tangent to both legs (with the smoother's roll-in and
+roll-out), the heading reference never passes the next leg's course, and the path is
+shorter than through the corner. The line flown, the CTE and the target stay the old
+leg's until the waypoint is reached: inside its circle (the arc of a 90 deg corner passes
+about 17 m from it), or, where the arc cannot enter it (``R (1 / cos(dpsi / 2) - 1) >
+20 m``, turns of more than about 100 deg: 62 m at the landslide's 135 deg corners), where
+the aircraft crosses the corner's bisector, the middle of the turn. No lead turn is flown
+at the last waypoint, before a leg shorter than a turn diameter (its turn joins the line
+after that leg, below), where the turn would land past the next waypoint's circle, or
+where the leg began already past its lead point by more than the no-correction zone (a
+late lead turn would overshoot): those turns are planned at the circle.
+
+The aircraft trails its reference through a turn, so its path lands past the reference's:
+the lead turn starts a delay ``tau`` earlier (the prediction's margin less
+``V sin|dpsi| tau``), and the aircraft teaches ``tau``. From each lead turn's start the
+guidance follows where the aircraft is from where the turn as planned (then straight on)
+would have taken it (:class:`guidance.turns.PathOffset`), past the line. ``LANDING_S``
+after the turn that offset, if the aircraft stayed inside the no-correction zone (nothing
+has moved it since), or else the farthest it got less half the zone, over
+``V sin|dpsi|``, is the turn's delay; it is taken in with the gain ``lead_delay_gain``
+into the delay of its class of turn angle (45, 90 or 135 deg: the trail does not scale
+with ``sin|dpsi|`` alone), each starting at ``lead_delay_s``. So the turns land on the
+line and no correction follows them: the JSBSim MH850, whose flight path also trails its
+nose by about ``alpha sin(phi)`` (2 deg) in a banked turn, otherwise lands a 90 deg turn
+2 to 3 m past the line and a 135 deg one 3 to 4 m short.
+
+Waypoint reached: inside the proximity circle; or, in a lead turn, past the corner's
+bisector; or, outside a planned turn, past its "finish line" (the normal to the leg
+through it, ``along-track >= leg length``). The last test keeps a waypoint that the
+aircraft cannot enter from being circled: with a 20 m circle and a turn radius near
+40 m, a pure pursuit of a waypoint close abeam orbits it forever.
 
 A leg shorter than a turn diameter (``2 V / turn_rate_limit``, 77 m) cannot be flown as a
 line: when it becomes active the guidance plans the turn straight onto the line of the leg
@@ -41,7 +78,8 @@ Heading from course (wind triangle, ``wind_correction``): with ``w`` the wind es
 (ground velocity minus air velocity, filtered) and ``w_x`` its component to the right of
 ``chi_c``, ``psi_c = chi_c - asin(w_x / V)``. The smoother then makes ``psi_c`` feasible.
 
-Cost: an update is a few microseconds; planning a turn, once per waypoint, a few
+Cost: an update is a few microseconds; near a lead point, one prediction of a turn per
+period (0.1 to 0.3 ms) for about 15 periods; planning a turn at a waypoint, a few
 milliseconds (it predicts candidate turns with the smoother).
 """
 
@@ -57,15 +95,26 @@ from guidance.cross_track import Leg
 from guidance.settings import LEG_TOLERANCE_M, GuidanceSettings
 from guidance.smoother import ReferenceSmoother
 from guidance.turns import (
+    DONE_RAD,
+    PathOffset,
     TurnExecution,
     TurnModel,
     TurnPlan,
     heading_for_course,
+    lead_distance_m,
     plan_turn,
     revise_turn,
+    single_turn,
 )
 
 __all__ = ["GuidanceReference", "NavState", "Phase", "ReachEvent", "WaypointGuidance"]
+
+#: How long after a lead turn's reference ended its landing is followed, s: the aircraft's
+#: own turn ends within about 1 s of the reference's, and its heading, which passes the
+#: leg's by a few degrees then, is back on it within about 4 s.
+LANDING_S = 5.0
+#: Bound on the lead turns' learnt delay, s.
+MAX_LEAD_DELAY_S = 2.0
 
 
 class Phase(IntEnum):
@@ -175,6 +224,38 @@ class ReachEvent:
     passed: bool
 
 
+@dataclass(slots=True)
+class _Landing:
+    """A lead turn's landing, followed for ``LANDING_S`` after the turn's reference ended.
+
+    ``path`` is the aircraft's offset from the turn as planned (flown by the reference,
+    then straight on its final heading ``final_rad``), ``line`` the line it lands on,
+    ``direction`` its sense (+1 right), ``sine`` its ``|sin(dpsi)|``, ``key`` its class
+    (:func:`_delay_class`), ``left`` the guidance periods until the measurement (None
+    while turning), ``farthest_m`` the largest offset past the line since the turn ended,
+    ``corrected`` whether the aircraft has left the no-correction zone since.
+    """
+
+    path: PathOffset
+    line: Leg
+    direction: int
+    sine: float
+    final_rad: float
+    key: int
+    left: int | None = None
+    farthest_m: float = -math.inf
+    corrected: bool = False
+
+
+def _delay_class(turn_rad: float) -> int:
+    """The class of a turn for its lead delay: ``|dpsi|`` to the nearest 45 deg, in 45 deg
+    steps (1, 2, 3 for 30 to 150 deg). The aircraft's trail does not scale with
+    ``sin|dpsi|`` alone (its heading loop catches up differently in a long turn: the
+    MH850 lands a 135 deg turn 3 to 4 m short where a 90 deg one lands 3 m past), so each
+    class learns its own."""
+    return round(abs(turn_rad) / (0.25 * math.pi))
+
+
 def _points_of(mission) -> list[tuple[float, float, float]]:
     """``(north, east, altitude)`` of each waypoint of a mission or a sequence of points."""
     waypoints = getattr(mission, "waypoints", mission)
@@ -238,6 +319,8 @@ class WaypointGuidance:
         self._exit_tol = math.radians(settings.turn_exit_tolerance_deg)
         self._wind_alpha = self._dt / (settings.wind_filter_time_constant_s + self._dt)
         self._turn_radius = settings.turn_radius_m
+        self._lead_turns = settings.lead_turns
+        self._delay_gain = settings.lead_delay_gain
         self.reset()
 
     def reset(self) -> None:
@@ -251,6 +334,11 @@ class WaypointGuidance:
         self._track_index = -1
         self._short = False
         self._turn: TurnExecution | None = None
+        self._turn_line: Leg | None = None  # the line the turn in hand joins
+        self._lead_index: int | None = None  # the line a turn at the target's lead joins
+        self._corner = False  # a lead turn is flown, its waypoint not yet reached
+        self._lead_delays: dict[int, float] = {}  # by turn-angle class, see _delay_class
+        self._landing: _Landing | None = None  # a lead turn's, until measured
         self._lap = 0
         self._phase = Phase.APPROACH
         self._wind_north = self._wind_east = 0.0
@@ -272,6 +360,12 @@ class WaypointGuidance:
         return self._wind_north, self._wind_east
 
     @property
+    def lead_delays_s(self) -> dict[int, float]:
+        """The lead turns' delays learnt so far, s, by turn angle (45, 90, 135 deg); a class
+        not in it is flown with ``lead_delay_s``."""
+        return {45 * key: delay for key, delay in sorted(self._lead_delays.items())}
+
+    @property
     def turn_plan(self) -> TurnPlan | None:
         """The planned turn being flown, if any."""
         return self._turn.plan if self._turn is not None else None
@@ -282,6 +376,7 @@ class WaypointGuidance:
         first = self.points[0]
         if math.hypot(first[0] - nav.north_m, first[1] - nav.east_m) > self._radius:
             self._leg = self._track = Leg(nav.north_m, nav.east_m, first[0], first[1])
+            self._lead_index = self._lead_line_after(0)
         else:  # engaged inside the first circle: the first waypoint is reached at once
             self._reach(nav.north_m, nav.east_m, nav.heading_rad, passed=False)
 
@@ -290,6 +385,18 @@ class WaypointGuidance:
         if index + 1 < len(self.legs):
             return index + 1
         return 0 if self.loop else None
+
+    def _lead_line_after(self, target: int) -> int | None:
+        """The leg a lead turn at waypoint ``target`` joins, or None when its turn is planned
+        only once it is reached: at the mission's end, or before a leg shorter than a turn
+        diameter (its turn joins the line after that leg, see the module docstring)."""
+        if not self._lead_turns:
+            return None
+        index = target if target < len(self.legs) else None  # legs[target] leaves target
+        if index is None or (self._next_leg(index) is not None
+                             and self.legs[index].length_m < 2.0 * self._turn_radius):
+            return None
+        return index
 
     def _reach(self, north: float, east: float, heading: float, *, passed: bool) -> None:
         """Record the target as reached, make the next leg active and plan the turn."""
@@ -310,6 +417,7 @@ class WaypointGuidance:
             return
         if self._target == 0:
             self._lap += 1
+        self._lead_index = self._lead_line_after(self._target)
         self._leg = self.legs[self._leg_index]
         previous_track = self._track_index
         following = self._next_leg(self._leg_index)
@@ -319,16 +427,21 @@ class WaypointGuidance:
                        and self._leg.length_m < 2.0 * self._turn_radius)
         self._track_index = following if self._short else self._leg_index
         self._track = self.legs[self._track_index]
+        if self._corner:  # reached during its lead turn, which goes on onto this line
+            self._corner = False
+            return
         if self._track_index == previous_track:
             return  # already on (or turning onto) this line: a short leg's end was reached
         self._phase = Phase.TURN
+        self._landing = None
         self._plan_turn(north, east, heading)
 
-    def _turn_model(self) -> TurnModel:
+    def _turn_model(self, heading_lag_s: float | None = None) -> TurnModel:
         smoother = self._smoother
+        lag = self.settings.heading_lag_s if heading_lag_s is None else heading_lag_s
         return TurnModel(smoother.turn_rate_limit_radps, smoother.turn_acceleration_limit_radps2,
                          smoother.dt_s, smoother.airspeed_mps, self._wind_north,
-                         self._wind_east, self.settings.heading_lag_s)
+                         self._wind_east, lag)
 
     def _plan_turn(self, north: float, east: float, heading: float) -> None:
         """Plan the turn onto the tracked line from the smoother's state now."""
@@ -337,14 +450,72 @@ class WaypointGuidance:
                          self._track, self._turn_model(), 0.5 * self._zone,
                          self._track.length_m - self._radius, heading)
         self._turn = TurnExecution(plan, smoother.heading_rad) if plan is not None else None
+        self._turn_line = self._track
+
+    def _lead_turn(self, north: float, east: float, heading: float,
+                   speed: float) -> TurnPlan | None:
+        """The turn at the target's lead if it starts now (module docstring), the aircraft
+        flying the line of a leg that ends at the target; else None."""
+        line, track = self.legs[self._lead_index], self._track
+        model = self._turn_model(0.0)
+        to_corner = track.length_m - track.along_track_m(north, east)
+        turn = wrap_pi(line.course_rad - track.course_rad)
+        if abs(turn) < DONE_RAD or to_corner > lead_distance_m(turn, model) + self._radius:
+            return None  # nothing to turn, or not yet near the lead point
+        smoother = self._smoother
+        found = single_turn(north, east, smoother.heading_rad, smoother.turn_rate_radps, line,
+                            model, heading)
+        if found is None:
+            return None
+        plan, margin, along = found
+        # the margin shrinks by about speed * dt * sin(turn) per step; the aircraft, behind
+        # the reference by the delay, lands that much farther
+        per_second = speed * abs(math.sin(turn))
+        margin -= per_second * self._lead_delays.get(_delay_class(turn),
+                                                      self.settings.lead_delay_s)
+        if margin < -self._zone or along > line.length_m - self._radius:
+            # past the lead point already (the leg began inside it), or landing past the
+            # next waypoint: no lead turn at this corner, its turn is planned at the circle
+            self._lead_index = None
+            return None
+        # start at the step nearest to the landing exactly on the line
+        return plan if margin <= 0.5 * per_second * self._dt else None
+
+    def _measure_landing(self, north: float, east: float) -> None:
+        """After a lead turn's reference ended, follow the aircraft's offset from the path
+        planned for it, past the line; ``LANDING_S`` later take it, as a delay, into the
+        delay of the turn's class (module docstring)."""
+        landing = self._landing
+        if landing.left is None:
+            return  # still turning
+        d_north, d_east = landing.path.offset_m(north, east)
+        line = landing.line
+        # the line's right normal is (-unit_east, unit_north); past the line is toward the
+        # outside of the turn
+        past = -landing.direction * (line.unit_north * d_east - line.unit_east * d_north)
+        landing.farthest_m = max(landing.farthest_m, past)
+        cte = line.cross_track_m(north, east)
+        landing.corrected = landing.corrected or not -self._zone <= cte <= self._zone
+        if landing.left > 1:
+            landing.left -= 1
+            return
+        self._landing = None
+        # the aircraft settled where the straight phase left it alone (inside the zone):
+        # aim that at the line; else the straight phase has moved it since, and the
+        # farthest it got is aimed at half the zone
+        error = landing.farthest_m - 0.5 * self._zone if landing.corrected else past
+        speed = self._smoother.airspeed_mps
+        delay = self._lead_delays.get(landing.key, self.settings.lead_delay_s)
+        delay += self._delay_gain * (error / (speed * landing.sine) - delay)
+        self._lead_delays[landing.key] = max(-MAX_LEAD_DELAY_S, min(MAX_LEAD_DELAY_S, delay))
 
     def _revise_turn(self, north: float, east: float, heading: float) -> None:
         """Re-solve the first turn of the plan being flown from the state now."""
         smoother = self._smoother
         direction, left = self._turn.first_turn_left
         plan = revise_turn(north, east, smoother.heading_rad, smoother.turn_rate_radps,
-                           self._track, self._turn_model(), 0.5 * self._zone, direction, left,
-                           heading)
+                           self._turn_line, self._turn_model(), 0.5 * self._zone, direction,
+                           left, heading)
         if plan is None:
             self._turn.revised = True  # keep the plan in hand
         else:
@@ -379,7 +550,11 @@ class WaypointGuidance:
         if self._phase is not Phase.DONE:
             end = self.points[self._target]
             inside = math.hypot(end[0] - north, end[1] - east) <= self._radius
-            if self._turn is not None:  # a planned turn is finite: only the circle counts
+            if self._corner:  # past the corner's bisector, the middle of its lead turn
+                line = self.legs[self._lead_index]
+                past = (line.unit_north + self._leg.unit_north) * (north - end[0]) + (
+                    line.unit_east + self._leg.unit_east) * (east - end[1]) >= 0.0
+            elif self._turn is not None:  # a planned turn is finite: only the circle counts
                 past = False
             elif self._short:  # past the start of the next leg's line, flying along it
                 track = self._track
@@ -390,26 +565,58 @@ class WaypointGuidance:
             if inside or past:
                 self._reach(north, east, heading, passed=not inside)
 
+        if self._landing is not None:
+            self._measure_landing(north, east)
+        to_go = None
+        if (self._lead_index is not None and self._turn is None and not self._short
+                and self._phase is not Phase.DONE):
+            plan = self._lead_turn(north, east, heading, ground_speed)
+            if plan is not None:
+                self._turn = TurnExecution(plan, smoother.heading_rad, lead=True)
+                direction, angle = plan.sweeps[0]
+                self._landing = (_Landing(
+                    PathOffset(north, east, self._wind_north, self._wind_east),
+                    self.legs[self._lead_index], direction, abs(math.sin(angle)),
+                    smoother.heading_rad + direction * angle, _delay_class(angle))
+                    if self._delay_gain > 0.0 and abs(math.sin(angle)) > 0.5 else None)
+                self._turn_line = self.legs[self._lead_index]
+                self._corner = True
+                self._phase = Phase.TURN
+        if self._turn is not None and self._turn.due_for_revision:
+            self._revise_turn(north, east, heading)
+        planned = self._turn is not None
+        if planned:
+            to_go = self._turn.to_go(smoother.heading_rad)
+            if to_go is None:  # the planned turn is over
+                if self._turn.lead and self._landing is not None:
+                    self._landing.left = round(LANDING_S / self._dt)
+                self._turn = None
+                self._phase = Phase.STRAIGHT
+                if self._corner:  # a lead turn that ended short of its corner's bisector
+                    end = self.points[self._target]
+                    self._reach(north, east, heading, passed=math.hypot(
+                        end[0] - north, end[1] - east) > self._radius)
+
         track = self._track
         cte = track.cross_track_m(north, east)
         course = track.course_rad
         if cte > self._zone or cte < -self._zone:
             course -= self._chi_inf * (2.0 / math.pi) * math.atan(self._k_atan * cte)
-        to_go = None
-        if self._turn is not None and self._turn.due_for_revision:
-            self._revise_turn(north, east, heading)
-        if self._turn is not None:
-            to_go = self._turn.to_go(smoother.heading_rad)
-            if to_go is None:  # the planned turn is over
-                self._turn = None
-                self._phase = Phase.STRAIGHT
-        elif self._phase is Phase.TURN and abs(wrap_pi(course - flown)) < self._exit_tol:
+        if (not planned and self._phase is Phase.TURN
+                and abs(wrap_pi(course - flown)) < self._exit_tol):
             self._phase = Phase.STRAIGHT
         wind_n, wind_e = self._wind_north, self._wind_east
         heading_cmd = (heading_for_course(course, wind_n, wind_e, speed) if wind_n or wind_e
                        else course)
         smoother.step(self.settings.airspeed_mps, self.points[self._target][2], heading_cmd,
                       to_go)
+        landing = self._landing
+        if landing is not None:  # the planned turn, then straight on its final heading
+            if landing.left is None:
+                landing.path.given(smoother.heading_rad, smoother.turn_rate_radps,
+                                   smoother.airspeed_mps, self._dt)
+            else:
+                landing.path.given(landing.final_rad, 0.0, smoother.airspeed_mps, self._dt)
         self._steps += 1
         return GuidanceReference(smoother.airspeed_mps, smoother.altitude_m,
                                  smoother.heading_rad, smoother.turn_rate_radps,

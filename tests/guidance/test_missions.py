@@ -1,10 +1,13 @@
 """The three missions: how they were built, and flown by the kinematic aircraft with wind
-0 and 1 m/s crosswind: every waypoint reached in order, no circling, CTE on straights
-settling inside the no-correction zone. A figure per mission goes to the test's tmp dir."""
+0 and 1 m/s crosswind: every waypoint reached in order, no circling, corners turned without
+overshoot, CTE on straights settling inside the no-correction zone. A figure per mission
+goes to the test's tmp dir."""
 
+import dataclasses
 import math
 import subprocess
 import sys
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -95,17 +98,40 @@ def test_urban_chain_takes_2180_s(missions):
 CASES = [(name, wind) for name in NAMES for wind in (0.0, 1.0)]
 
 
+def corners(mission) -> list[tuple[float, float]]:
+    """``(turn_rad, leg_out_m)`` at each waypoint but the last, from the flights' start at
+    home: the wrapped change of course there and the length of the leg after it."""
+    points = [(0.0, 0.0)] + [(w.north_m, w.east_m) for w in mission.waypoints]
+    legs = [(math.atan2(b[1] - a[1], b[0] - a[0]), math.hypot(b[1] - a[1], b[0] - a[0]))
+            for a, b in pairwise(points)]
+    return [(math.remainder(out[0] - into[0], 2 * math.pi), out[1])
+            for into, out in pairwise(legs)]
+
+
 @pytest.mark.parametrize("name, wind", CASES)
 def test_every_waypoint_reached_in_order_inside_its_circle(flights, missions, name, wind):
+    """Inside the circle, except at a corner whose lead turn cannot enter it: the arc
+    tangent to both legs passes R (1 / cos(dpsi / 2) - 1) from the corner, more than 20 m
+    from about 98 deg on (the landslide's 135 deg corners to its diagonals, the approach
+    from home); there the waypoint is passed where the aircraft crosses the bisector."""
     flight = flights[name, wind]
     events = flight.reach_events
     assert flight.done
     assert [e.waypoint for e in events] == list(range(len(missions[name].waypoints)))
-    assert all(e.distance_m <= SETTINGS.proximity_radius_m for e in events)
-    # and about the planned time: the path plus the turns (the paddy's eight reversals
-    # take about 20 s each), well inside the SIL runner's cap of twice that plus 600 s
+    radius = SETTINGS.turn_radius_m
+    for event, (turn, _) in zip(events, corners(missions[name]), strict=False):
+        arc = radius * (1.0 / math.cos(abs(turn) / 2.0) - 1.0)
+        if arc < SETTINGS.proximity_radius_m:  # 16 m at 90 deg
+            assert event.distance_m <= SETTINGS.proximity_radius_m, event
+        else:
+            assert event.distance_m <= max(arc + 6.0, SETTINGS.proximity_radius_m), event
+    assert events[-1].distance_m <= SETTINGS.proximity_radius_m
+    # and about the planned time: the path, less what the lead turns cut at the corners
+    # (2 R - pi R / 2 = 17 m at 90 deg: 1.2 s), plus the turns the lead turns do not
+    # shorten (the paddy's eight reversals take about 20 s each), well inside the SIL
+    # runner's cap of twice that plus 600 s
     nominal = missions[name].path_length_m / 13.5
-    assert nominal < flight.duration_s < 2.0 * nominal + 60.0
+    assert 0.97 * nominal < flight.duration_s < 2.0 * nominal + 60.0
 
 
 @pytest.mark.parametrize("name, wind", CASES)
@@ -117,6 +143,57 @@ def test_no_circling(flights, missions, name, wind):
         steps = np.flatnonzero(flight.target == target)
         net = np.sum(np.diff(np.unwrap(flight.heading_rad[steps])))
         assert abs(math.degrees(net)) < 360.0, f"waypoint {target}: {math.degrees(net):.0f} deg"
+
+
+def planned_heading_change_rad(mission) -> float:
+    """What the mission asks of the heading, from the start at home: the sum of the turns
+    at its waypoints, except that a reversal across a leg shorter than a turn diameter (the
+    paddy field's 20 m cross legs, d < 2 R) counts the least a turn at the turn-rate limit
+    can do there, the bulb of ``pi + 2 acos(d / 2 R)`` (330 deg at d = 20 m), not the two
+    90 deg corners."""
+    radius = SETTINGS.turn_radius_m
+    turns = corners(mission)
+    total = sum(abs(turn) for turn, _ in turns)
+    for (into, short), (out, _) in pairwise(turns):
+        if short < 2.0 * radius and into * out > 0:
+            total += math.pi + 2.0 * math.acos(short / (2.0 * radius)) - abs(into) - abs(out)
+    return total
+
+
+def flown_heading_change_rad(flight) -> float:
+    """The sum of ``|change|`` of the unwrapped heading over consecutive 1 s means."""
+    heading = np.unwrap(flight.heading_rad)
+    second = np.floor(flight.time_s + 1e-9).astype(int)
+    means = np.bincount(second, heading) / np.bincount(second)
+    return float(np.sum(np.abs(np.diff(means))))
+
+
+@pytest.mark.parametrize("name, wind", CASES)
+def test_corners_are_turned_not_overshot(flights, missions, name, wind):
+    """The heading changes by less than one full turn more than the mission asks: each
+    corner is one turn from its lead point. Turned only at the circle, urban's 36 corners
+    took 7 extra turns (about 70 deg of S each) and the landslide's about 4."""
+    extra = flown_heading_change_rad(flights[name, wind]) - planned_heading_change_rad(
+        missions[name])
+    assert extra < 2.0 * math.pi, f"{extra / (2 * math.pi):.2f} extra turns"
+
+
+def test_each_class_of_corner_learns_its_delay(flights):
+    """The landslide's 90 deg corners, and the 135 and 45 deg ones into and out of its
+    diagonals, each learn a delay of their own; the kinematic aircraft's are small."""
+    delays = flights["landslide", 0.0].lead_delays_s
+    assert sorted(delays) == [45, 90, 135]
+    assert all(abs(delay) < 0.4 for delay in delays.values()), delays
+    # urban: its 90 deg corners, and the approach from home, 131 deg onto the first leg
+    assert sorted(flights["urban", 0.0].lead_delays_s) == [90, 135]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_lead_turns_take_less_time_and_track_as_well(flights, missions, name):
+    late = fly_mission(missions[name], dataclasses.replace(SETTINGS, lead_turns=False))
+    flight = flights[name, 0.0]
+    assert flight.duration_s <= late.duration_s
+    assert flight.cte_statistics().rms_m <= late.cte_statistics().rms_m + 0.2
 
 
 @pytest.mark.parametrize("name, wind", CASES)

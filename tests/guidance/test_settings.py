@@ -31,6 +31,9 @@ def test_frozen():
     ({"airspeed_mps": float("nan")}, "airspeed_mps"),
     ({"airspeed_mps": "fast"}, "airspeed_mps"),
     ({"wind_correction": 1}, "wind_correction"),
+    ({"lead_delay_gain": 1.5}, "lead_delay_gain"),
+    ({"lead_delay_s": -3.0}, "lead_delay_s"),
+    ({"lead_turns": "yes"}, "lead_turns"),
 ])
 def test_out_of_range_is_an_error_naming_the_field(changes, field):
     with pytest.raises(SettingsError, match=field):

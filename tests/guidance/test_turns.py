@@ -1,5 +1,6 @@
-"""Turn planning: predictions land on the line, the executed turn is the predicted one, and
-the right shape is picked (plain turn, "S", the paddy field's bulb)."""
+"""Turn planning: predictions land on the line, the executed turn is the predicted one, the
+right shape is picked (plain turn, "S", the paddy field's bulb), and a plain turn from its
+lead point lands on the next line."""
 
 import math
 
@@ -9,7 +10,16 @@ from guidance.angles import wrap_pi
 from guidance.cross_track import Leg
 from guidance.settings import GuidanceSettings
 from guidance.smoother import ReferenceSmoother
-from guidance.turns import TurnExecution, TurnModel, plan_turn, predict_turn
+from guidance.turns import (
+    PathOffset,
+    TurnExecution,
+    TurnModel,
+    TurnPlan,
+    lead_distance_m,
+    plan_turn,
+    predict_turn,
+    single_turn,
+)
 
 SETTINGS = GuidanceSettings()
 SMOOTHER = ReferenceSmoother(SETTINGS)
@@ -98,3 +108,59 @@ def test_wind_is_in_the_prediction():
     end = fly_plan(plan, north, east, heading, model)
     assert leg.cross_track_m(*end) == pytest.approx(plan.end_cross_track_m, abs=1e-6)
     assert abs(plan.end_cross_track_m) <= 1.0
+
+
+@pytest.mark.parametrize("turn_deg", [45.0, -90.0, 135.0])
+def test_a_plain_turn_from_its_lead_point_lands_on_the_line(turn_deg):
+    """Flying north to a corner at the origin: started ``d`` before it, where the predicted
+    margin is zero (bisection), the plain turn as executed ends on the next line. That lead
+    is the arc's ``R tan(|dpsi| / 2)`` plus the roll-in, which :func:`lead_distance_m`
+    estimates to within 3 m; from farther back the turn ends short, from nearer past."""
+    course = math.radians(turn_deg)
+    leg = Leg(0.0, 0.0, 400.0 * math.cos(course), 400.0 * math.sin(course))
+
+    def margin(d):
+        return single_turn(-d, 0.0, 0.0, 0.0, leg, MODEL)[1]
+
+    low, high = 0.0, 400.0
+    for _ in range(50):
+        low, high = ((low + high) / 2, high) if margin((low + high) / 2) < 0 else (
+            low, (low + high) / 2)
+    lead = (low + high) / 2
+    plan, _, along = single_turn(-lead, 0.0, 0.0, 0.0, leg, MODEL)
+    assert plan.kind == "C" and plan.sweeps[0][0] == math.copysign(1, turn_deg)
+    end = fly_plan(plan, -lead, 0.0, 0.0)
+    assert leg.cross_track_m(*end) == pytest.approx(0.0, abs=1e-6)
+    arc = 13.5 / MODEL.turn_rate_limit_radps * math.tan(abs(course) / 2)
+    assert arc < lead < arc + 15.0 and along > arc
+    assert lead_distance_m(course, MODEL) == pytest.approx(lead, abs=3.0)
+    assert margin(lead + 5.0) > 0.0 > margin(lead - 5.0)
+
+
+def test_no_single_turn_when_already_on_course():
+    leg = Leg(0.0, 0.0, 100.0, 0.0)
+    assert single_turn(-5.0, 0.5, math.radians(0.5), 0.0, leg, MODEL) is None
+
+
+@pytest.mark.parametrize("delay_steps", [0, 3])
+def test_the_path_offset_of_a_delayed_aircraft_is_its_delay(delay_steps):
+    """An aircraft whose heading is, ``delay_steps`` periods late, that of an aircraft on the
+    reference, through a 90 deg left turn from north in a 1 m/s wind: its path trails the
+    reference's by ``V tau (u_start - u_end) = V tau (1, 1)``, ``V tau`` outside the new
+    (westbound) line; on the reference (no delay), 0."""
+    smoother = ReferenceSmoother(SETTINGS)
+    smoother.reset(13.5, 100.0, 0.0)
+    execution = TurnExecution(TurnPlan(((-1, math.pi / 2),), 0.0, 0.0), 0.0)
+    on_reference = [0.0]  # its heading at each update: where the reference took it
+    north, east = 50.0, -20.0
+    offset = PathOffset(north, east, 0.0, 1.0)
+    for k in range(200):  # the 6 s turn and 14 s after
+        smoother.step(13.5, 100.0, -math.pi / 2, execution.to_go(smoother.heading_rad))
+        offset.given(smoother.heading_rad, smoother.turn_rate_radps, 13.5, 0.1)
+        on_reference.append(smoother.heading_rad + smoother.turn_rate_radps * 0.1)
+        before, after = (on_reference[max(0, j - delay_steps)] for j in (k, k + 1))
+        mid = 0.5 * (before + after)
+        north += 13.5 * math.cos(mid) * 0.1
+        east += (13.5 * math.sin(mid) + 1.0) * 0.1
+    shift = 13.5 * 0.1 * delay_steps
+    assert offset.offset_m(north, east) == pytest.approx((shift, shift), abs=0.05)
