@@ -31,6 +31,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from .properties import RPM_TO_RADPS
 
 __all__ = ["BatteryParameters", "Battery", "BATTERY_MODELS"]
@@ -119,6 +121,19 @@ class Battery:
         """``E <- E - V I dt / eta_b`` with ``I, V`` from this step's torque and speed."""
         self.current_a, self.voltage_v = self.electric(torque_nm, speed_radps)
         self.energy_j -= self.voltage_v * self.current_a * dt_s / self._eta
+
+    def integrate(self, torques_nm: np.ndarray, speeds_radps: np.ndarray, dt_s: float) -> None:
+        """:meth:`step` over a block of plant steps at once (the energy does not act back on
+        the flight, so a block of torques and speeds is integrated after it is flown):
+
+            E <- E - (dt / eta_b) sum_k V_k I_k,
+
+        with ``current_a`` and ``voltage_v`` those of the last step."""
+        torque = np.maximum(torques_nm, 0.0)
+        current = self._i0 + self._di_dtau * torque
+        voltage = (speeds_radps - self._r1 * torque) * self._v_per_radps
+        self.energy_j -= float(np.dot(voltage, current)) * dt_s / self._eta
+        self.current_a, self.voltage_v = float(current[-1]), float(voltage[-1])
 
     @property
     def soc_pct(self) -> float:

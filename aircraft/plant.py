@@ -31,6 +31,10 @@ from .wind import TURBULENCE_TYPES, WindSettings
 
 __all__ = ["Command", "DivergenceLimits", "Plant", "PlantDivergence", "PlantSettings", "PlantState"]
 
+#: Plant steps between two checks of the divergence limits (and two battery updates): the
+#: autopilot's 0.1 s period.
+CHECK_EVERY_STEPS = 10
+
 
 @dataclass(frozen=True, slots=True)
 class Command:
@@ -206,6 +210,8 @@ class Plant:
         self._min_vt_fps = settings.limits.min_airspeed_mps * P.FT_PER_M
         self._steps = 0
         self._last_command: Command | None = None
+        self._torque_ftlb = np.empty(CHECK_EVERY_STEPS)  # per-step reads (:meth:`run`)
+        self._rpm = np.empty(CHECK_EVERY_STEPS)
 
     def _start(self, settings: PlantSettings) -> None:
         """Trimmed start with the steady wind: ground velocity = air velocity + wind."""
@@ -256,18 +262,33 @@ class Plant:
     def run(self, command, steps: int = 1) -> None:
         """Hold ``command`` for ``steps`` plant steps of 0.01 s.
 
+        Lean by construction: per step only ``fdm.run()`` and the two reads the battery
+        needs (propeller torque and speed, stored); the battery is integrated a chunk of
+        :data:`CHECK_EVERY_STEPS` steps at a time afterwards
+        (:meth:`~aircraft.battery.Battery.integrate`: it does not act back on the flight),
+        and the divergence limits are checked at each chunk's end (a departure is seen at
+        most 0.09 s late).
+
         Raises
         ------
         PlantDivergence
             On NaN, ground contact, stall or departure.
         """
         self._apply(command)
-        fdm, battery, limits = self.fdm, self.battery, self._limits
-        dt = self.dt_s
-        for _ in range(steps):
-            fdm.run()
-            torque_nm = -fdm[P.PROP_TORQUE_FTLB] * P.NM_PER_FTLB
-            battery.step(torque_nm, fdm[P.PROP_RPM] * P.RPM_TO_RADPS, dt)
+        fdm, limits, battery = self.fdm, self._limits, self.battery
+        torque, rpm = self._torque_ftlb, self._rpm
+        run = fdm.run
+        left = steps
+        while left > 0:
+            chunk = min(left, CHECK_EVERY_STEPS)
+            for i in range(chunk):
+                run()
+                torque[i] = fdm[P.PROP_TORQUE_FTLB]
+                rpm[i] = fdm[P.PROP_RPM]
+            battery.integrate(torque[:chunk] * -P.NM_PER_FTLB, rpm[:chunk] * P.RPM_TO_RADPS,
+                              self.dt_s)
+            left -= chunk
+            self._steps += chunk
             alpha = fdm[P.ALPHA_RAD]
             if not (limits.min_alpha_rad < alpha < limits.max_alpha_rad) \
                     or fdm[P.H_AGL_FT] < self._min_h_ft \
@@ -275,7 +296,6 @@ class Plant:
                     or abs(fdm[P.THETA_RAD]) > limits.max_abs_theta_rad \
                     or fdm[P.VTRUE_FPS] < self._min_vt_fps:
                 raise PlantDivergence(self._divergence_reason(), fdm[P.SIM_TIME_S])
-        self._steps += steps
 
     step = run
 

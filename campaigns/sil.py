@@ -207,6 +207,9 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
     n_guid = round(GUIDANCE_DT_S / PLANT_DT_S)
     n_log = round(LOG_DT_S / PLANT_DT_S)
     n_steps = int(round(cap / PLANT_DT_S))
+    # every event (autopilot, guidance, log) falls on a multiple of the block, so the plant
+    # is stepped a block at a time: one Python call per 0.1 s for the SMPC
+    block = math.gcd(n_ctrl, n_guid, n_log)
     data = np.full((n_steps // n_log + 2, len(COLUMNS)), np.nan)
     rows = 0
     command = plant.trim_command
@@ -219,7 +222,7 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
     perf = time.perf_counter
     wall0 = perf()
     try:
-        for k in range(n_steps + 1):
+        for k in range(0, n_steps + 1, block):
             guide = k % n_guid == 0
             if guide:
                 s = plant.state
@@ -250,7 +253,7 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
                     observer(s, ref, out, phi_ref)
                 if ref.done:
                     break
-            step(command)
+            step(command, block)
     except Exception as exc:
         exc.partial_log = FlightLog(COLUMNS, data[:rows].copy())
         exc.loop_steps = loop_steps.to_dict()  # the steps flown before the failure

@@ -59,8 +59,8 @@ class TrimSchedule:
     def at(self, airspeed_mps: float) -> tuple[np.ndarray, np.ndarray]:
         """``(x_trim, u_trim)`` interpolated at ``airspeed_mps`` (held at the table ends)."""
         v = self.airspeed_mps
-        k = int(np.clip(np.searchsorted(v, airspeed_mps) - 1, 0, len(v) - 2))
-        w = float(np.clip((airspeed_mps - v[k]) / (v[k + 1] - v[k]), 0.0, 1.0))
+        k = min(max(int(np.searchsorted(v, airspeed_mps)) - 1, 0), len(v) - 2)
+        w = min(max((airspeed_mps - float(v[k])) / float(v[k + 1] - v[k]), 0.0), 1.0)
         return ((1.0 - w) * self.x_long[k] + w * self.x_long[k + 1],
                 (1.0 - w) * self.u_long[k] + w * self.u_long[k + 1])
 

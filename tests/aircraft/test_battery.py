@@ -58,3 +58,21 @@ def test_windmilling_draws_only_the_no_load_current():
 def test_bad_parameters_are_rejected(field, value):
     with pytest.raises(ValueError, match=field if field != "model" else "battery model"):
         BatteryParameters(**{field: value})
+
+
+def test_block_integration_equals_step_by_step():
+    """Battery.integrate over a block is the sum of Battery.step over its steps."""
+    import numpy as np
+
+    from aircraft.battery import Battery
+
+    rng = np.random.default_rng(3)
+    torques = rng.uniform(-0.01, 0.08, 50)          # includes windmilling (no current)
+    speeds = rng.uniform(600.0, 900.0, 50)
+    one, block = Battery(), Battery()
+    for t, w in zip(torques, speeds):
+        one.step(float(t), float(w), 0.01)
+    block.integrate(torques, speeds, 0.01)
+    assert abs(one.energy_j - block.energy_j) < 1e-9 * one.parameters.total_energy_j
+    assert one.energy_j < one.parameters.total_energy_j
+    assert (block.current_a, block.voltage_v) == pytest.approx((one.current_a, one.voltage_v))
