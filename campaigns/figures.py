@@ -12,6 +12,9 @@
   the kind columns get the three panels without marks.
 * ``battery_compute.png``: battery used and computational effort (wall time over simulated
   time, and autopilot time over simulated time) per run as scatter plots.
+* ``guarantee.png`` (when ``guarantee.json`` is there, :mod:`campaigns.violations`): per
+  Table III state, each run's share of samples outside the box as bars, with epsilon, the
+  pooled share and its Clopper-Pearson upper bound as lines.
 """
 
 from __future__ import annotations
@@ -32,7 +35,8 @@ from campaigns.loop_steps import KIND_CODES  # noqa: E402
 from campaigns.records import run_paths  # noqa: E402
 from campaigns.settings import LOG_DT_S, CampaignSettings  # noqa: E402
 
-__all__ = ["campaign_figures", "planned_path", "draw_wind_arrow", "load_logs"]
+__all__ = ["campaign_figures", "guarantee_figure", "planned_path", "draw_wind_arrow",
+           "load_logs"]
 
 
 def planned_path(mission_path: str | Path) -> tuple[np.ndarray, np.ndarray]:
@@ -218,6 +222,53 @@ def _battery_compute(out_dir: Path, settings, path: Path) -> None:
     plt.close(fig)
 
 
+def guarantee_figure(result: dict, path: str | Path) -> Path:
+    """Per-run shares of samples outside Table III's box, one panel per state, with epsilon
+    (red dashed), the pooled share (blue) and its one-sided Clopper-Pearson upper bound
+    (blue dotted); ``result`` is :func:`campaigns.violations.check_guarantee`'s."""
+    states = list(result["states"])
+    cols = 3
+    rows = -(-len(states) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(12, 2.6 * rows + 0.8), sharex=True,
+                             squeeze=False)
+    index = [r["index"] for r in result["per_run"]]
+    eps, conf = result["epsilon"], result["confidence"]
+    for ax, name in zip(axes.flat, states):
+        e = result["states"][name]
+        shares = np.array([100.0 * r["shares"][name] for r in result["per_run"]])
+        ax.bar(index, shares, color="tab:orange", width=0.8, label="run share")
+        ax.axhline(100.0 * eps, color="red", ls="--", lw=1.2, label=f"epsilon {eps:g}")
+        ax.axhline(100.0 * e["violation_share"], color="tab:blue", lw=1.2, label="pooled")
+        ax.axhline(100.0 * e["upper_bound"], color="tab:blue", ls=":", lw=1.5,
+                   label=f"upper bound ({conf:g})")
+        top = max(1.3 * 100.0 * eps, 1.1 * float(shares.max(initial=0.0)),
+                  1.1 * 100.0 * e["upper_bound"])
+        ax.set_ylim(0.0, top)
+        ax.text(0.98, 0.95, f"runs outside {e['runs_with_violation']}/{e['runs']}, "
+                f"run-unit bound {100.0 * e['run_upper_bound']:.1f} %",
+                transform=ax.transAxes, ha="right", va="top", fontsize=7)
+        ax.set_title(f"{name} (|d| > {e['bound']:g}): {e['verdict'].replace('_', ' ')}",
+                     fontsize=9)
+        ax.grid(True, alpha=0.3)
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    for ax in axes.flat[len(states):]:
+        ax.set_visible(False)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("samples outside [%]")
+    for ax in axes[-1]:
+        ax.set_xlabel("run")
+    axes.flat[0].legend(fontsize=7, loc="upper left")
+    fig.suptitle(f"{result.get('scenario') or result['campaign']}: share of 10 Hz samples "
+                 f"outside Table III's box per run ({result['runs']} runs); the pooled bound "
+                 "treats samples as independent", fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def campaign_figures(out_dir: str | Path, settings: CampaignSettings) -> list[Path]:
     """Draw the campaign's figures into ``out_dir/figures``; returns their paths."""
     out_dir = Path(out_dir)
@@ -233,4 +284,8 @@ def campaign_figures(out_dir: str | Path, settings: CampaignSettings) -> list[Pa
         written += [folder / "tracks.png", folder / "states.png"]
     _battery_compute(out_dir, settings, folder / "battery_compute.png")
     written.append(folder / "battery_compute.png")
+    guarantee = out_dir / "guarantee.json"
+    if guarantee.is_file():
+        written.append(guarantee_figure(json.loads(guarantee.read_text()),
+                                        folder / "guarantee.png"))
     return written

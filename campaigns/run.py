@@ -1,8 +1,10 @@
 """``python -m campaigns.run SCENARIO --runs N``: a Monte Carlo SIL campaign.
 
 Writes ``OUT/campaign.toml`` (the settings), ``OUT/runs/run_NNN.csv`` (10 Hz log) and
-``run_NNN.json`` (drawn parameters, status, metrics) per run, ``OUT/summary.json`` and
-``OUT/figures/*.png``. Rerunning with the same ``--out`` skips the runs already complete.
+``run_NNN.json`` (drawn parameters, status, metrics) per run, ``OUT/summary.json``,
+``OUT/guarantee.json`` (the chance-constraint check of :mod:`campaigns.violations`, when a
+run completed) and ``OUT/figures/*.png``. Rerunning with the same ``--out`` skips the runs
+already complete.
 
 Exit status: 0 when every run completed, 1 when any failed (all files still written),
 2 for bad input (one line on stderr, nothing written).
@@ -196,12 +198,16 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if client is not None:
             client.close()
+    agg = result.summary["aggregate"]
+    if agg["completed"]:
+        from campaigns.violations import write_guarantee
+
+        print(f"{PROG}: wrote {write_guarantee(out)}", file=sys.stderr)
     if not args.no_plots:
         from campaigns.figures import campaign_figures
 
         for path in campaign_figures(out, settings):
             print(f"{PROG}: wrote {path}", file=sys.stderr)
-    agg = result.summary["aggregate"]
     if agg["completed"]:
         from campaigns.loop_steps import describe_shares
 
