@@ -46,7 +46,7 @@ def clopper_pearson(k: int, n: int, confidence: float = 0.99) -> tuple[float, fl
 
 
 def clopper_pearson_upper(k: int, n: int, confidence: float = 0.99) -> float:
-    """One-sided exact (Clopper-Pearson) upper confidence bound of a binomial probability.
+    r"""One-sided exact (Clopper-Pearson) upper confidence bound of a binomial probability.
 
     For ``k`` successes in ``n`` independent trials the bound at confidence ``c`` is the
     p at which ``k`` or fewer successes have probability ``1 - c``:
@@ -75,7 +75,7 @@ def grid_points_per_axis(loop) -> int:
 
 
 def model_at(loop, s: np.ndarray, g: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """A(q), B(q) of a loop design at the normalized parameter ``s`` in [-1, 1]^3:
+    r"""A(q), B(q) of a loop design at the normalized parameter ``s`` in [-1, 1]^3:
 
     .. math:: A(s) = \sum_g \lambda_g(s) A_g, \qquad B(s) = \sum_g \lambda_g(s) B_g,
 
@@ -257,7 +257,6 @@ def _feasible_start(ctl: LoopController, rng: np.random.Generator, fraction: flo
 def _run_chunk(loops: tuple, cfg: LinearCheckSettings, first: int, count: int) -> dict:
     """Fly runs ``first .. first + count - 1`` of both premises (see :func:`linear_monte_carlo`)
     and return their counts (plain arrays, picklable)."""
-    ctls = [LoopController(loop, cfg.backend, soft_fallback=False) for loop in loops]
     K = cfg.steps or loops[0].horizon_steps
     T = loops[0].horizon_steps
     L = max(K, T)
@@ -276,6 +275,9 @@ def _run_chunk(loops: tuple, cfg: LinearCheckSettings, first: int, count: int) -
     start_draws = np.zeros(len(loops), int)
     children = np.random.SeedSequence(cfg.seed).spawn(first + count)[first:]
     for child in children:
+        # fresh solvers per run: a solve depends on the solver's history only within the run,
+        # so a run gives the same numbers in any chunk (any number of workers)
+        ctls = [LoopController(loop, cfg.backend, soft_fallback=False) for loop in loops]
         rng_start, rng_q, rng_w = (np.random.default_rng(c) for c in child.spawn(3))
         starts = []
         for i, ctl in enumerate(ctls):
