@@ -200,9 +200,12 @@ def main(argv: list[str] | None = None) -> int:
             client.close()
     agg = result.summary["aggregate"]
     if agg["completed"]:
-        from campaigns.violations import write_guarantee
+        from campaigns.violations import GuaranteeInputError, write_guarantee
 
-        print(f"{PROG}: wrote {write_guarantee(out)}", file=sys.stderr)
+        try:
+            print(f"{PROG}: wrote {write_guarantee(out)}", file=sys.stderr)
+        except GuaranteeInputError as exc:  # the runs are on disk; only the check is missing
+            print(f"{PROG}: warning: no guarantee.json: {exc}", file=sys.stderr)
     if not args.no_plots:
         from campaigns.figures import campaign_figures
 
