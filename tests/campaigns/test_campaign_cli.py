@@ -139,8 +139,15 @@ def test_layout_summary_and_metrics(pool_campaign, short_mission):
         total = sum(agg["loop_steps"][loop].values())
         assert agg["loop_step_shares"][loop] == pytest.approx(
             {k: agg["loop_steps"][loop][k] / total for k in KINDS}, rel=1e-12)
-    for name in ("tracks.png", "states.png", "battery_compute.png"):
+    for name in ("tracks.png", "states.png", "battery_compute.png", "guarantee.png"):
         assert (out / "figures" / name).stat().st_size > 10_000
+    # the chance-constraint check beside the summary, on the same samples
+    guarantee = json.loads((out / "guarantee.json").read_text())
+    assert guarantee["runs"] == RUNS and set(guarantee["states"]) == set(DEVIATION_BOUNDS)
+    for name, entry in guarantee["states"].items():
+        assert entry["violation_share"] == pytest.approx(agg["violation_fraction"][name])
+        assert entry["worst_run_share"] == pytest.approx(agg["violation_fraction_max"][name])
+        assert entry["upper_bound"] > entry["violation_share"]
 
 
 def test_serial_run_reproduces_parallel_bit_for_bit(pool_campaign, short_mission, tmp_path):
