@@ -1,0 +1,145 @@
+#!/usr/bin/env python3
+"""The chance-constraint check as markdown tables: campaigns side by side, and the linear check.
+
+    python scripts/guarantee_table.py results/landslide-... results/paddy-... [--validate V.json]
+
+Per campaign folder it reads ``guarantee.json`` (written by ``python -m campaigns.run``; when
+missing it is computed at confidence 0.99, :mod:`campaigns.violations`) and prints one row per
+Table III state: share of samples outside the box, its pooled one-sided Clopper-Pearson upper
+bound, runs with a sample outside, verdict; then, for the states with samples outside, the
+split by guidance phase and loop-step kind. With ``--validate`` (the JSON of ``python -m
+smpc_autopilot.validate --json``) a third table gives the linear check per premise.
+Bad input exits 2 with one line.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from aircraft.cli import RaisingParser, UsageError  # noqa: E402
+
+PROG = "guarantee_table"
+
+
+def _pct(x) -> str:
+    return "n/a" if x is None else f"{100 * x:.2f}"
+
+
+def load(folder: Path) -> dict:
+    """The campaign's check (``guarantee.json``, or computed)."""
+    from campaigns.violations import GuaranteeInputError, check_guarantee, load_campaign_runs
+
+    path = folder / "guarantee.json"
+    if path.is_file():
+        try:
+            return json.loads(path.read_text())
+        except json.JSONDecodeError as exc:
+            raise UsageError(f"{path}: not JSON ({exc})") from None
+    try:
+        return check_guarantee(load_campaign_runs(folder))
+    except GuaranteeInputError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def campaign_tables(results: list[dict]) -> str:
+    """States as rows, campaigns as columns; then the splits of the states seen outside."""
+    names = list(results[0]["states"])
+    head = ["state (bound)"] + [f"{r.get('scenario') or r['campaign']}, {r['runs']} runs, "
+                                f"{r['samples']} samples" for r in results]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for name in names:
+        cells = [f"{name} (±{results[0]['states'][name]['bound']:g})"]
+        for r in results:
+            e = r["states"][name]
+            cells.append(f"{_pct(e['violation_share'])} / {_pct(e['upper_bound'])} / "
+                         f"{e['runs_with_violation']} of {e['runs']} / {e['verdict']}")
+        lines.append("| " + " | ".join(cells) + " |")
+    lines.append("| run-unit bound, no run outside | " + " | ".join(
+        _pct(min(e["run_upper_bound"] for e in r["states"].values())) for r in results) + " |")
+    split = ["", "| campaign | state | share | in turns | on straights | hard QP | soft QP | "
+             "feedback | worst run (share) | episodes, mean length |", "|" + "---|" * 10]
+    for r in results:
+        for name, e in r["states"].items():
+            if not e["violations"]:
+                continue
+            kinds = e["by_kind"] or {}
+            split.append(
+                f"| {r.get('scenario') or r['campaign']} | {name} | {_pct(e['violation_share'])} "
+                f"| {_pct(e['by_phase']['turn']['violation_share'])} "
+                f"| {_pct(e['by_phase']['straight']['violation_share'])} "
+                + " ".join(f"| {_pct((kinds.get(k) or {}).get('violation_share'))}"
+                           for k in ("hard", "soft", "feedback"))
+                + f" | {e['worst_run']} ({_pct(e['worst_run_share'])}) "
+                f"| {e['episodes']}, {e['mean_episode_s']:.2f} s |")
+    return "\n".join(lines + (split if len(split) > 3 else []))
+
+
+def linear_table(result: dict) -> str:
+    """States as rows: per premise the closed loop's and the prediction's worst-step share
+    and bound, the largest |dx| / box; then the infeasible shares."""
+    head = ["state", "iid closed loop", "iid prediction", "fixed closed loop",
+            "fixed prediction", "largest \\|dx\\| / box (iid, fixed)"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for name in result["iid"]["states"]:
+        cells = [name]
+        for premise in ("iid", "fixed"):
+            for e in (result[premise]["states"][name],
+                      result[premise]["prediction"]["states"][name]):
+                cells.append(f"{_pct(e['violation_share'])} / {_pct(e['upper_bound'])}")
+        cells.append(f"{result['iid']['states'][name]['max_abs_over_bound']:.3f}, "
+                     f"{result['fixed']['states'][name]['max_abs_over_bound']:.3f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    for name in result["iid"]["prediction"]["inputs"]:
+        cells = [f"{name} (input)", ""]
+        for premise in ("iid", "fixed"):
+            e = result[premise]["prediction"]["inputs"][name]
+            cells.append(f"{_pct(e['violation_share'])} / {_pct(e['upper_bound'])}")
+            if premise == "iid":
+                cells.append("")
+        cells.append("")
+        lines.append("| " + " | ".join(cells) + " |")
+    for premise in ("iid", "fixed"):
+        inf = result[premise]["infeasible"]
+        lines.append(f"| hard QP not solved, {premise} | " + "; ".join(
+            f"{loop} {v['infeasible']} of {v['steps']} steps ({_pct(v['infeasible_share'])} %, "
+            f"bound {_pct(v['upper_bound'])} %), in {v['runs_with_infeasible']} of "
+            f"{result[premise]['runs']} runs" for loop, v in inf.items()) + " | | | | |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    p = RaisingParser(prog=PROG, description=__doc__.splitlines()[0])
+    p.add_argument("folders", nargs="*", type=Path, help="campaign folders")
+    p.add_argument("--validate", type=Path, default=None,
+                   help="JSON of python -m smpc_autopilot.validate --json")
+    try:
+        args = p.parse_args(argv)
+        if not args.folders and args.validate is None:
+            raise UsageError("give campaign folders, --validate JSON, or both")
+        results = [load(folder) for folder in args.folders]
+        linear = None
+        if args.validate is not None:
+            try:
+                linear = json.loads(args.validate.read_text())
+            except OSError as exc:
+                raise UsageError(f"{args.validate}: cannot read ({exc.strerror})") from None
+            except json.JSONDecodeError as exc:
+                raise UsageError(f"{args.validate}: not JSON ({exc})") from None
+            if not all(k in linear for k in ("iid", "fixed")):
+                raise UsageError(f"{args.validate}: not the JSON of smpc_autopilot.validate")
+    except UsageError as exc:
+        print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    if results:
+        print(campaign_tables(results))
+    if linear is not None:
+        print(("\n" if results else "") + linear_table(linear))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
