@@ -26,7 +26,7 @@ PROG = "guarantee_table"
 
 
 def _pct(x) -> str:
-    return "n/a" if x is None else f"{100 * x:.2f}"
+    return "n/a" if x is None else f"{100 * x:.3f}"
 
 
 def load(folder: Path) -> dict:
@@ -48,7 +48,7 @@ def load(folder: Path) -> dict:
 def campaign_tables(results: list[dict]) -> str:
     """States as rows, campaigns as columns; then the splits of the states seen outside."""
     names = list(results[0]["states"])
-    head = ["state (bound)"] + [f"{r.get('scenario') or r['campaign']}, {r['runs']} runs, "
+    head = ["state (box); share % / pooled bound % / runs outside / verdict"] + [f"{r.get('scenario') or r['campaign']}, {r['runs']} runs, "
                                 f"{r['samples']} samples" for r in results]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for name in names:

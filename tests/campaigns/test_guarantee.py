@@ -242,8 +242,8 @@ def test_markdown_table_script(campaign, tmp_path):
     assert proc.returncode == 0, proc.stderr
     row = next(line for line in proc.stdout.splitlines() if line.startswith("| dp_radps"))
     bound = 100 * upper(90, 3 * ROWS, 0.99)  # 30 of 400 samples in each of 3 runs
-    assert row == f"| dp_radps (±0.1) | 7.50 / {bound:.2f} / 3 of 3 / exceeded |"
-    assert "| synthetic | dp_radps | 7.50 | 30.00 | 0.00 |" in proc.stdout
+    assert row == f"| dp_radps (±0.1) | 7.500 / {bound:.3f} / 3 of 3 / exceeded |"
+    assert "| synthetic | dp_radps | 7.500 | 30.000 | 0.000 |" in proc.stdout
     bad = subprocess.run([sys.executable, str(script), str(tmp_path / "none")],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "Traceback" not in bad.stderr
