@@ -8,7 +8,8 @@
 Sections: ``plant`` (JSBSim steps/s bare, through the Plant, with 10 Hz state reads);
 ``smpc`` (offline design time, online QP time for piqp against a second solver, LQMPC at
 0.01 s against SMPC at 0.1 s); ``sil`` (the SIL loop against bare JSBSim stepping of the
-same number of steps; real-time factor of the urban mission).
+same number of steps; real-time factor of the urban mission; a campaign with 2 workers
+against 1).
 """
 
 from __future__ import annotations
@@ -33,7 +34,8 @@ def _section(name: str, args) -> dict:
         from smpc_autopilot.benchmarks import run_benchmarks
         return run_benchmarks()
     from campaigns.benchmarks import run_benchmarks
-    return run_benchmarks(sim_time_s=args.sil_sim_time)
+    return run_benchmarks(sim_time_s=args.sil_sim_time, scaling_runs=args.scaling_runs,
+                          scaling_sim_time_s=args.scaling_sim_time)
 
 
 def _print(name: str, result: dict, indent: str = "  ") -> None:
@@ -54,10 +56,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=20000, help="plant steps (20000)")
     parser.add_argument("--sil-sim-time", type=float, default=0.0,
                         help="simulated seconds of the SIL flight; 0 = the whole urban mission")
+    parser.add_argument("--scaling-runs", type=int, default=20,
+                        help="runs of the 1-against-2-workers campaign (20; 0 = skip it)")
+    parser.add_argument("--scaling-sim-time", type=float, default=60.0,
+                        help="simulated seconds per run of that campaign (60)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     if args.steps < 100:
         parser.error("--steps must be at least 100")
+    if args.scaling_runs < 0 or args.scaling_runs == 1:
+        parser.error("--scaling-runs must be 0 or at least 2")
+    if args.scaling_sim_time <= 0:
+        parser.error("--scaling-sim-time must be positive")
     results = {}
     for name in args.only or SECTIONS:
         try:
