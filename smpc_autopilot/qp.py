@@ -26,13 +26,12 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Callable, Protocol
 
 import numpy as np
 
-__all__ = ["QPSolution", "QPData", "LoopQP", "SoftLoopQP", "make_backend", "BACKENDS",
-           "estimate_multiplier_bound"]
-
-BACKENDS = ("piqp", "daqp")
+__all__ = ["QPSolution", "QPData", "QPBackend", "LoopQP", "SoftLoopQP", "make_backend",
+           "register_backend", "BACKENDS", "estimate_multiplier_bound"]
 
 #: piqp's absolute tolerance (relative: a tenth of it). Chosen from the actuators'
 #: resolution: a 1 us step of a 1000 us servo or ESC pulse is 1e-3 of the range, and at 1e-8
@@ -152,6 +151,14 @@ class LoopQP:
         dt = time.perf_counter() - t0
         v = x[:self.nv].copy() if x is not None else np.zeros(self.nv)
         return QPSolution(v=v, status=status, ok=ok, iterations=it, solve_time_s=dt)
+
+
+class QPBackend(Protocol):
+    """What a :class:`LoopQP` needs of a solver: built once from the LoopQP (``H``, ``G``,
+    ``y_lo``, ``y_hi``), then ``solve(c, h)`` per step returning ``(y or None, status text,
+    solved, iterations)``. Register one with :func:`register_backend`."""
+
+    def solve(self, c: np.ndarray, h: np.ndarray) -> tuple: ...
 
 
 class _PiqpBackend:
@@ -289,10 +296,24 @@ def estimate_multiplier_bound(design, draws: int = 64, box_fraction: float = 0.3
     return largest if largest > 0 else 1.0
 
 
-def make_backend(name: str, qp: LoopQP):
-    """A backend by name (``"piqp"`` or ``"daqp"``)."""
-    if name == "piqp":
-        return _PiqpBackend(qp)
-    if name == "daqp":
-        return _DaqpBackend(qp)
-    raise ValueError(f"unknown QP backend {name!r}; expected one of {BACKENDS}")
+#: QP backends by name (as qpsolvers registers its solvers): a factory of a LoopQP.
+_REGISTRY: dict[str, Callable[[LoopQP], QPBackend]] = {"piqp": _PiqpBackend,
+                                                        "daqp": _DaqpBackend}
+#: Names of the registered backends, the default (piqp) first.
+BACKENDS: tuple = tuple(_REGISTRY)
+
+
+def register_backend(name: str, factory: Callable[[LoopQP], QPBackend]) -> None:
+    """Make ``factory(loop_qp)`` available as backend ``name`` (e.g. a test double)."""
+    global BACKENDS
+    _REGISTRY[name] = factory
+    BACKENDS = tuple(_REGISTRY)
+
+
+def make_backend(name: str, qp: LoopQP) -> QPBackend:
+    """A backend by name (:data:`BACKENDS`)."""
+    try:
+        factory = _REGISTRY[name]
+    except KeyError:
+        raise ValueError(f"unknown QP backend {name!r}; expected one of {BACKENDS}") from None
+    return factory(qp)

@@ -66,3 +66,29 @@ def test_soft_qp_is_an_exact_penalty(small_design, loop_name, rng):
             infeasible += 1
             assert soft.slack(dx) > 1e-6
     assert feasible > 0 and infeasible > 0
+
+
+def test_a_registered_backend_serves_the_loop_qp(small_design):
+    """A backend registered by name is what LoopQP solves with (the registry, not an
+    if-chain): here a double that returns v = 0 and counts its calls."""
+    from smpc_autopilot import qp as qp_module
+
+    calls = []
+
+    class ZeroBackend:
+        def __init__(self, loop_qp):
+            self.n = loop_qp.H.shape[0]
+
+        def solve(self, c, h):
+            calls.append(h.copy())
+            return np.zeros(self.n), "SOLVED", True, 0
+
+    qp_module.register_backend("zero-double", ZeroBackend)
+    try:
+        loop = small_design.lateral
+        sol = LoopQP(loop, "zero-double").solve(np.zeros(loop.n))
+        assert sol.ok and np.all(sol.v == 0) and len(calls) == 1
+        assert "zero-double" in qp_module.BACKENDS
+    finally:
+        qp_module._REGISTRY.pop("zero-double")
+        qp_module.BACKENDS = tuple(qp_module._REGISTRY)
