@@ -89,10 +89,10 @@ class CodegenSettings:
         this depends on them.
     """
 
-    max_iterations: int = 120
-    soft_iterations: int = 400
-    feasibility_tol: float = 1e-6
-    dependence_tol: float = 1e-7
+    max_iterations: int = 100
+    soft_iterations: int = 200
+    feasibility_tol: float = 1e-7
+    dependence_tol: float = 1e-9
 
     def __post_init__(self) -> None:
         for name in ("max_iterations", "soft_iterations"):
