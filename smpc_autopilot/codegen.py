@@ -612,6 +612,9 @@ int mh850_loop_step(const mh850_loop *L, mh850_memory *mem, const float *x, cons
     kind = soft_qp(L, L->soft_iterations) == MH850_SOFT_SOLVED ? MH850_KIND_SOFT
                                                                : MH850_KIND_FEEDBACK;
   }
+  if (kind != MH850_KIND_FEEDBACK)   /* a non-finite solution never reaches the actuators */
+    for (uint8_t j = 0; j < nu; j++)
+      if (!(ws_y[j] == ws_y[j]) || ws_y[j] > 1e30f || ws_y[j] < -1e30f) kind = MH850_KIND_FEEDBACK;
   st->kind = kind;
   for (uint8_t j = 0; j < nu; j++) {
     const MH850_FLASH float *k = L->K + (uint16_t)j * nx;
