@@ -38,6 +38,7 @@ autopilot knows nothing of JSBSim.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -48,7 +49,7 @@ from .reference_governor import govern
 from .uncertainty import hat_weights
 
 __all__ = ["AttitudeReference", "ActuatorCommand", "LoopStepRecord", "AutopilotOutput",
-           "SMPCAutopilot", "LoopController", "step_both", "nominal_model", "loop_controllers"]
+           "Autopilot", "SMPCAutopilot", "LoopController", "step_both", "nominal_model", "loop_controllers"]
 
 
 @dataclass(frozen=True)
@@ -95,6 +96,23 @@ class AutopilotOutput:
     command: ActuatorCommand
     longitudinal: LoopStepRecord
     lateral: LoopStepRecord
+
+
+@runtime_checkable
+class Autopilot(Protocol):
+    """What the SIL loop needs of an autopilot (:class:`SMPCAutopilot`,
+    :class:`~smpc_autopilot.lqmpc.LQMPCAutopilot`): its period, one step from the measured
+    loop states and the references, and the count of steps by kind."""
+
+    period_s: float
+
+    def step(self, x_long, x_lat, reference: AttitudeReference) -> AutopilotOutput: ...
+
+    @property
+    def fallback_counts(self) -> dict: ...
+
+    @property
+    def loop_steps(self) -> dict: ...
 
 
 def nominal_model(loop) -> tuple[np.ndarray, np.ndarray]:

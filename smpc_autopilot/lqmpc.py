@@ -124,5 +124,10 @@ class LQMPCAutopilot:
         return {"longitudinal": self.long.fallback_count, "lateral": self.lat.fallback_count,
                 "steps": self.long.steps}
 
+    @property
+    def loop_steps(self) -> dict:
+        """Steps by kind per loop: ``{"longitudinal": {"hard", "soft", "feedback"}, ...}``."""
+        return {"longitudinal": dict(self.long.counts), "lateral": dict(self.lat.counts)}
+
     def step(self, x_long, x_lat, reference: AttitudeReference) -> AutopilotOutput:
         return step_both(self, self.trim_schedule, x_long, x_lat, reference)

@@ -105,3 +105,12 @@ def test_nominal_model_is_the_interpolant_at_the_centre(small_design):
                                   B_grid=L.B_grid[[0, 2, 6, 8, 18, 20, 24, 26]])
     A2, _ = nominal_model(corners)                                     # even grid: the mean
     np.testing.assert_allclose(A2, corners.A_grid.mean(axis=0), rtol=1e-12)
+
+
+def test_both_autopilots_satisfy_the_autopilot_protocol(small_design):
+    from smpc_autopilot.autopilot import Autopilot, SMPCAutopilot
+
+    ap = SMPCAutopilot(small_design)
+    assert isinstance(ap, Autopilot)
+    assert set(ap.loop_steps) == {"longitudinal", "lateral"}
+    assert not isinstance(object(), Autopilot)
