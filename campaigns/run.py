@@ -59,6 +59,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-turbulence", action="store_true", help="steady wind only")
     p.add_argument("--max-sim-time", type=float, default=None, metavar="S",
                    help="stop each run at S simulated seconds (default 0: mission end)")
+    p.add_argument("--known-mass-scale", action="store_true",
+                   help="the SMPC's trim is scheduled at each run's true mass (the operator "
+                        "weighs the aircraft); default: the autopilot is told nothing of it")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--mavlink", metavar="URL", default=None,
                    help="stream run 0 over MAVLink 2, e.g. udpout:127.0.0.1:14550 "
@@ -97,6 +100,8 @@ def _settings_from_args(args: argparse.Namespace) -> CampaignSettings:
     base.update({k: v for k, v in overrides.items() if v is not None})
     if args.no_turbulence:
         base["turbulence_w20_mps"] = 0.0
+    if args.known_mass_scale:
+        base["known_mass_scale"] = True
     if args.controller_dt is None and (args.controller is not None or "controller_dt_s"
                                        not in base):
         base["controller_dt_s"] = CONTROLLERS[base.get("controller", "smpc")]

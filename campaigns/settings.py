@@ -68,6 +68,11 @@ class CampaignSettings:
         0: fly each run to the end of its mission (a run that has not finished after
         twice the nominal mission time plus 600 s fails). > 0: stop every run at this
         simulated time; such a run is complete with ``mission_completed = false``.
+    known_mass_scale : bool
+        The operator weighs the aircraft: the SMPC's trim is scheduled at the run's true
+        mass (``campaigns.sil.trim_schedule_at_mass``) instead of the nominal one, and the
+        disturbance observer estimates only what remains. Off by default: the autopilot
+        is told nothing of the run's mass.
     """
 
     scenario: str
@@ -81,6 +86,7 @@ class CampaignSettings:
     wind_to_deg: float = 0.0
     turbulence_w20_mps: float = 1.0
     max_sim_time_s: float = 0.0
+    known_mass_scale: bool = False
 
     def __post_init__(self) -> None:
         if not self.scenario:
@@ -114,6 +120,9 @@ class CampaignSettings:
         if not (math.isfinite(self.turbulence_w20_mps) and 0.0 <= self.turbulence_w20_mps <= 30.0):
             raise SettingsError(
                 f"turbulence: expected W20 in [0, 30] m/s, got {self.turbulence_w20_mps!r}")
+        if not isinstance(self.known_mass_scale, bool):
+            raise SettingsError(
+                f"known_mass_scale: expected true or false, got {self.known_mass_scale!r}")
         if not (math.isfinite(self.max_sim_time_s) and self.max_sim_time_s >= 0.0):
             raise SettingsError(
                 f"max-sim-time: expected seconds >= 0 (0: to mission end), "

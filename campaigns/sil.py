@@ -19,6 +19,7 @@ a few state reads and one log row; the QP dominates.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -123,6 +124,38 @@ def make_autopilot(controller: str, dt_s: float):
     return LQMPCAutopilot(dt_s=dt_s)  # linearizes the nominal model: about 1 s per run
 
 
+@functools.lru_cache(maxsize=64)
+def trim_schedule_at_mass(mass_scale: float):
+    """The longitudinal trims at ``mass_scale`` over the design schedule's airspeeds (the
+    operator's weighed mass, ``known_mass_scale``): the same table as
+    :func:`smpc_autopilot.trim_schedule.trim_schedule_from_provider` at the nominal mass,
+    from JSBSim's trim alone (no linearization). Airspeeds the aircraft cannot trim at this
+    mass are left out."""
+    from aircraft.linear_models import NOMINAL_ALTITUDE_M
+    from aircraft.model import ModelScales, load_fdm
+    from aircraft.trim import TrimError, level_state, trim_wings_level
+    from smpc_autopilot.trim_schedule import SCHEDULE_SPEED_SCALES, TrimSchedule
+
+    fdm = load_fdm(ModelScales(float(mass_scale), 1.0))
+    rows = []
+    for scale in SCHEDULE_SPEED_SCALES:
+        airspeed = NOMINAL_AIRSPEED_MPS * float(scale)
+        try:
+            trim = trim_wings_level(fdm, airspeed, NOMINAL_ALTITUDE_M)
+        except TrimError:
+            continue
+        u_body = float(level_state(airspeed, NOMINAL_ALTITUDE_M, trim.alpha_rad)[0])
+        rows.append((u_body, [u_body, trim.alpha_rad, trim.theta_rad, 0.0, NOMINAL_ALTITUDE_M],
+                     [trim.throttle, trim.elevator]))
+    if len(rows) < 2:
+        raise RuntimeError(f"no trim schedule at mass scale {mass_scale}: fewer than two "
+                           "airspeeds trim")
+    rows.sort(key=lambda r: r[0])
+    return TrimSchedule(airspeed_mps=np.array([r[0] for r in rows]),
+                        x_long=np.array([r[1] for r in rows]),
+                        u_long=np.array([r[2] for r in rows]))
+
+
 def guidance_settings_for(airspeed_mps: float):
     """The default guidance at the run's cruise airspeed; the heading reference's turn-rate
     limit is lowered to 90 % of what the bank limit allows when a fast run cannot reach
@@ -201,6 +234,8 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
     heading = HeadingLoop(gsettings)
     autopilot = (make_autopilot(settings.controller, settings.controller_dt_s)
                  if fault is None else None)
+    if settings.known_mass_scale and getattr(autopilot, "trim_schedule", None) is not None:
+        autopilot.trim_schedule = trim_schedule_at_mass(spec.mass_scale)
 
     cap = time_cap_s(settings, spec, mission)
     n_ctrl = round(settings.controller_dt_s / PLANT_DT_S)

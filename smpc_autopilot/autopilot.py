@@ -327,6 +327,9 @@ class SMPCAutopilot:
     def __init__(self, design, backend: str = "piqp", soft_fallback: bool | tuple = True):
         self.design = design
         self.period_s = float(design.longitudinal.dt_s)
+        #: The longitudinal operating points by airspeed (the design's, at the nominal
+        #: mass); a caller that knows the aircraft's mass may replace it.
+        self.trim_schedule = design.trim_schedule
         self.long, self.lat = loop_controllers(design.longitudinal, design.lateral, backend,
                                                soft_fallback)
 
@@ -342,7 +345,7 @@ class SMPCAutopilot:
 
     def step(self, x_long, x_lat, reference: AttitudeReference) -> AutopilotOutput:
         """One 0.1 s step; x_long = [u, alpha, theta, q, h], x_lat = [v, p, r, phi] (SI)."""
-        return step_both(self, self.design.trim_schedule, x_long, x_lat, reference)
+        return step_both(self, self.trim_schedule, x_long, x_lat, reference)
 
 
 def step_both(autopilot, schedule, x_long, x_lat, reference: AttitudeReference

@@ -53,3 +53,33 @@ def test_resume_conflicts_ignore_run_count():
     a = _settings(runs=5)
     assert a.resume_conflicts(_settings(runs=20)) == []
     assert a.resume_conflicts(_settings(seed=1)) == ["seed"]
+
+
+def test_known_mass_scale_round_trips_and_is_checked(tmp_path):
+    from campaigns.settings import CampaignSettings, SettingsError
+
+    s = CampaignSettings(scenario="paddy", mission_path="campaigns/paddy.plan",
+                         known_mass_scale=True)
+    path = tmp_path / "campaign.toml"
+    path.write_text(s.to_toml())
+    assert CampaignSettings.from_toml(path).known_mass_scale is True
+    assert CampaignSettings(scenario="paddy", mission_path="x").known_mass_scale is False
+    with pytest.raises(SettingsError, match="known_mass_scale"):
+        CampaignSettings(scenario="paddy", mission_path="x", known_mass_scale=1)
+
+
+def test_trim_schedule_at_the_known_mass():
+    """At the nominal mass the table is the linearization's trim; a heavier aircraft trims
+    at more alpha and throttle and less (more nose-up) elevator at the same airspeed."""
+    import numpy as np
+
+    from aircraft.linear_models import linearize
+    from campaigns.sil import trim_schedule_at_mass
+
+    nominal, heavy = trim_schedule_at_mass(1.0), trim_schedule_at_mass(1.3)
+    lin = linearize(mass_scale=1.0, speed_scale=1.0).longitudinal
+    x, u = nominal.at(float(lin.x_trim[0]))
+    np.testing.assert_allclose(x, lin.x_trim, atol=1e-9)
+    np.testing.assert_allclose(u, lin.u_trim, atol=1e-9)
+    xh, uh = heavy.at(float(lin.x_trim[0]))
+    assert xh[1] > x[1] + 0.02 and uh[0] > u[0] + 0.03 and uh[1] < u[1] - 0.02
