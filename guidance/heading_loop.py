@@ -40,6 +40,14 @@ class HeadingLoop:
                  "_feedforward", "_integral", "_derivative", "_last_error", "phi_ref_rad")
 
     def __init__(self, settings: GuidanceSettings, *, feedforward: bool = True) -> None:
+        self.retune(settings)
+        self._feedforward = feedforward
+        self.reset()
+
+    def retune(self, settings: GuidanceSettings) -> None:
+        """Take the gains and limits of ``settings`` from the next :meth:`update` on,
+        keeping the integrator, the derivative and the bank reference (a parameter changed
+        in flight). The period ``guidance_period_s`` must not change."""
         self._dt = settings.guidance_period_s
         self._kp, self._ki, self._kd = (settings.heading_kp, settings.heading_ki_per_s,
                                         settings.heading_kd_s)
@@ -47,8 +55,6 @@ class HeadingLoop:
         self._bank_max = math.radians(settings.bank_limit_deg)
         self._step_max = math.radians(settings.bank_rate_limit_dps) * self._dt
         self._v = settings.airspeed_mps
-        self._feedforward = feedforward
-        self.reset()
 
     def reset(self, bank_rad: float = 0.0) -> None:
         """Clear the integrator and derivative; the bank reference starts at ``bank_rad``."""

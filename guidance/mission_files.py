@@ -36,7 +36,7 @@ from guidance.geodesy import LocalFrame
 from guidance.settings import LEG_TOLERANCE_M, GuidanceSettings
 
 __all__ = ["MAX_RANGE_M", "Mission", "MissionFileError", "Waypoint", "load_mission",
-           "mission_from_local", "read_plan", "read_wpl", "write_plan"]
+           "mission_from_items", "mission_from_local", "read_plan", "read_wpl", "write_plan"]
 
 #: Farthest a waypoint may be from home, m. The tangent plane's horizontal error there is
 #: 3 cm (see :mod:`guidance.geodesy`); farther, a flat-frame guidance is the wrong tool.
@@ -58,10 +58,15 @@ _MAX_ALTITUDE_M = 10_000.0
 
 
 class MissionFileError(ValueError):
-    """A mission file is malformed; the message is one line: file, item, problem."""
+    """A mission file is malformed; the message is one line: file, item, problem.
 
-    def __init__(self, source: str, item: str, problem: str) -> None:
-        self.source, self.item, self.problem = source, item, problem
+    ``field`` names what is wrong when it is one value of one item (``"latitude"``,
+    ``"longitude"``, ``"altitude"``, ``"frame"``, ``"command"``), None for the path as a
+    whole or the file's structure: a ground station's upload is answered with it.
+    """
+
+    def __init__(self, source: str, item: str, problem: str, field: str | None = None) -> None:
+        self.source, self.item, self.problem, self.field = source, item, problem, field
         super().__init__(f"{source}: {item}: {problem}")
 
 
@@ -146,12 +151,13 @@ def _number(source: str, item: str, name: str, value, *, low: float | None = Non
             high: float | None = None) -> float:
     """A finite number in ``[low, high]``, or a MissionFileError naming it."""
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise MissionFileError(source, item, f"{name} is not a number ({value!r})")
+        raise MissionFileError(source, item, f"{name} is not a number ({value!r})", name)
     value = float(value)
     if not math.isfinite(value):
-        raise MissionFileError(source, item, f"{name} is {value!r}, not a finite number")
+        raise MissionFileError(source, item, f"{name} is {value!r}, not a finite number", name)
     if (low is not None and value < low) or (high is not None and value > high):
-        raise MissionFileError(source, item, f"{name} {value!r} is outside [{low:g}, {high:g}]")
+        raise MissionFileError(source, item, f"{name} {value!r} is outside [{low:g}, {high:g}]",
+                               name)
     return value
 
 
@@ -211,15 +217,17 @@ def _classify(source: str, item: str, command: int, frame: int) -> str:
             return "waypoint"
         if frame in _TERRAIN_FRAMES:
             raise MissionFileError(source, item, f"frame {frame} ({_TERRAIN_FRAMES[frame]}) "
-                                   "needs terrain data; use a relative or absolute altitude")
+                                   "needs terrain data; use a relative or absolute altitude",
+                                   "frame")
         raise MissionFileError(source, item, f"frame {frame} is not a global frame "
-                               "(expected 0, 3, 5 or 6)")
+                               "(expected 0, 3, 5 or 6)", "frame")
     if command == _DO_JUMP:
         raise MissionFileError(source, item, "DO_JUMP (177) is not supported; the guidance's "
-                               "loop option repeats a mission")
+                               "loop option repeats a mission", "command")
     if command < _FIRST_NON_NAV_COMMAND:
         raise MissionFileError(source, item, f"command {command} is a navigation command other "
-                               f"than NAV_WAYPOINT ({NAV_WAYPOINT}); only waypoints are flown")
+                               f"than NAV_WAYPOINT ({NAV_WAYPOINT}); only waypoints are flown",
+                               "command")
     return "ignore"
 
 
@@ -398,6 +406,51 @@ def load_mission(path: str | Path, *, min_leg_m: float = _DEFAULT_MIN_LEG_M) -> 
     if text.lstrip().startswith("QGC WPL"):
         return _parse_wpl(str(path), text, min_leg_m)
     return _parse_plan(str(path), text, min_leg_m)
+
+
+# ---------------------------------------------------------------------------- MAVLink items
+
+
+def mission_from_items(home: tuple[float, float, float],
+                       items: Iterable[tuple[int, int, float, float, float]], *,
+                       source: str = "<items>", first_seq: int = 1,
+                       min_leg_m: float = _DEFAULT_MIN_LEG_M) -> Mission:
+    """A mission from MAVLink mission items, checked as a file is.
+
+    Parameters
+    ----------
+    home : (lat_deg, lon_deg, altitude_amsl_m)
+        Home point.
+    items : iterable of (command, frame, lat_deg, lon_deg, altitude_m)
+        The items after home, in order; the altitude is read in the item's frame (relative
+        frames above home, absolute ones above mean sea level).
+    source : str, optional
+        Name used in error messages and :attr:`Mission.source`.
+    first_seq : int, optional
+        Sequence number of the first item: items are named ``item <seq>`` in errors and
+        :attr:`Waypoint.item` (1 when item 0 is home, as a ground station numbers them).
+
+    Raises
+    ------
+    MissionFileError
+        As for a file; ``item`` is ``home``, ``item <seq>`` or ``items`` (too few waypoints).
+    """
+    home = (_latitude(source, "home", home[0]), _longitude(source, "home", home[1]),
+            _altitude(source, "home", home[2]))
+    entries, ignored = [], []
+    for seq, (command, frame, lat, lon, altitude) in enumerate(items, start=first_seq):
+        item = f"item {seq}"
+        command = _integer(source, item, "command", command)
+        frame = _integer(source, item, "frame", frame)
+        if _classify(source, item, command, frame) == "ignore":
+            ignored.append(f"{item} (command {command})")
+            continue
+        altitude = _altitude(source, item, altitude)
+        if frame in _ABSOLUTE_FRAMES:
+            altitude -= home[2]
+        entries.append((item, _latitude(source, item, lat), _longitude(source, item, lon),
+                        altitude))
+    return _build(source, home, "items", entries, min_leg_m, None, ignored)
 
 
 # ---------------------------------------------------------------------------- building, writing

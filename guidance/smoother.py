@@ -77,6 +77,12 @@ class ReferenceSmoother:
                  "_dh", "airspeed_mps", "altitude_m", "heading_rad", "turn_rate_radps")
 
     def __init__(self, settings: GuidanceSettings) -> None:
+        self.retune(settings)
+        self.reset(settings.airspeed_mps, 0.0, 0.0)
+
+    def retune(self, settings: GuidanceSettings) -> None:
+        """Take the limits of ``settings`` from the next :meth:`step` on, keeping the
+        references where they are (a parameter changed in flight)."""
         self.dt_s = settings.guidance_period_s
         self.turn_rate_limit_radps = math.radians(settings.turn_rate_limit_dps)
         #: ``a_max = (g / V) * bank_rate_limit``, rad/s^2
@@ -84,7 +90,6 @@ class ReferenceSmoother:
                                                * math.radians(settings.bank_rate_limit_dps))
         self._du = settings.airspeed_rate_limit_mps2 * self.dt_s
         self._dh = settings.climb_rate_limit_mps * self.dt_s
-        self.reset(settings.airspeed_mps, 0.0, 0.0)
 
     def reset(self, airspeed_mps: float, altitude_m: float, heading_rad: float,
               turn_rate_radps: float = 0.0) -> None:

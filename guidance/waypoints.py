@@ -124,6 +124,8 @@ class Phase(IntEnum):
     TURN = 1
     STRAIGHT = 2
     DONE = 3
+    #: circling a point (:mod:`guidance.loiter`), not part of a mission
+    LOITER = 4
 
     @property
     def label(self) -> str:
@@ -290,27 +292,37 @@ class WaypointGuidance:
 
     def __init__(self, mission, settings: GuidanceSettings | None = None, *,
                  loop: bool = False) -> None:
-        self.settings = settings = settings if settings is not None else GuidanceSettings()
+        settings = settings if settings is not None else GuidanceSettings()
         points = _points_of(mission)
         if len(points) < 2:
             raise ValueError(f"a mission needs at least 2 waypoints, got {len(points)}")
         pairs = list(pairwise(range(len(points))))
         if loop:
             pairs.append((len(points) - 1, 0))
-        legs = []
-        for i, j in pairs:
+        self.points = tuple(points)
+        self.loop = loop
+        self._pairs = tuple(pairs)
+        self._check_legs(settings)
+        #: legs[i] runs from waypoint i to waypoint i + 1 (to 0 for the closing leg)
+        self.legs = tuple(Leg(points[i][0], points[i][1], points[j][0], points[j][1])
+                          for i, j in pairs)
+        self.settings = settings
+        self._smoother = ReferenceSmoother(settings)
+        self._configure(settings)
+        self.reset()
+
+    def _check_legs(self, settings: GuidanceSettings) -> None:
+        """Raise ValueError if a leg is shorter than the proximity radius of ``settings``."""
+        points = self.points
+        for i, j in self._pairs:
             length = math.hypot(points[j][0] - points[i][0], points[j][1] - points[i][1])
             if length < settings.proximity_radius_m - LEG_TOLERANCE_M:
                 raise ValueError(
                     f"leg from waypoint {i} to waypoint {j} is {length:.1f} m, shorter than "
                     f"the {settings.proximity_radius_m} m proximity radius")
-            legs.append(Leg(points[i][0], points[i][1], points[j][0], points[j][1]))
-        self.points = tuple(points)
-        self.loop = loop
-        #: legs[i] runs from waypoint i to waypoint i + 1 (to 0 for the closing leg)
-        self.legs = tuple(legs)
-        self._smoother = ReferenceSmoother(settings)
-        # constants of the update, cached as floats
+
+    def _configure(self, settings: GuidanceSettings) -> None:
+        """Cache the constants of the update as floats."""
         self._dt = settings.guidance_period_s
         self._radius = settings.proximity_radius_m
         self._zone = settings.max_acceptable_cte_m
@@ -321,7 +333,31 @@ class WaypointGuidance:
         self._turn_radius = settings.turn_radius_m
         self._lead_turns = settings.lead_turns
         self._delay_gain = settings.lead_delay_gain
-        self.reset()
+
+    def retune(self, settings: GuidanceSettings) -> None:
+        """Fly with ``settings`` from the next :meth:`update` on (a parameter changed in
+        flight), keeping the flight's state: the target, the leg, a turn in progress (its
+        sweeps are kept, the smoother takes the new limits), the lead delays learnt, the
+        references and the wind estimate. Before the first update it is the same as
+        building the guidance with ``settings``.
+
+        Raises
+        ------
+        ValueError
+            A leg is shorter than the new proximity radius, or the guidance period changes
+            (the SIL loop calls the guidance at a fixed rate); nothing is changed then.
+        """
+        self.check_settings(settings)
+        self.settings = settings
+        self._smoother.retune(settings)
+        self._configure(settings)
+
+    def check_settings(self, settings: GuidanceSettings) -> None:
+        """Raise ValueError if this flight cannot take ``settings`` (see :meth:`retune`)."""
+        if settings.guidance_period_s != self.settings.guidance_period_s:
+            raise ValueError(f"guidance_period_s cannot change in flight "
+                             f"({self.settings.guidance_period_s} s)")
+        self._check_legs(settings)
 
     def reset(self) -> None:
         """Forget the flight: the next update starts a new approach."""
@@ -366,6 +402,11 @@ class WaypointGuidance:
         return {45 * key: delay for key, delay in sorted(self._lead_delays.items())}
 
     @property
+    def target(self) -> int:
+        """Index of the waypoint flown to (the last one once the mission is done)."""
+        return self._target
+
+    @property
     def turn_plan(self) -> TurnPlan | None:
         """The planned turn being flown, if any."""
         return self._turn.plan if self._turn is not None else None
@@ -378,6 +419,48 @@ class WaypointGuidance:
             self._leg = self._track = Leg(nav.north_m, nav.east_m, first[0], first[1])
             self._lead_index = self._lead_line_after(0)
         else:  # engaged inside the first circle: the first waypoint is reached at once
+            self._reach(nav.north_m, nav.east_m, nav.heading_rad, passed=False)
+
+    def resume(self, nav, target: int, reference: GuidanceReference | None = None,
+               wind_mps: tuple[float, float] | None = None) -> None:
+        """Fly from where the aircraft is straight to waypoint ``target``, then on along the
+        mission (the mission resumed after a loiter, or a jump to a waypoint).
+
+        The approach is flown as the first one is: a line from the aircraft's position to
+        the waypoint (with a lead turn at it where one fits), the waypoint reached inside
+        its circle or past its finish line. The references continue from ``reference``
+        (the guidance flown until now), so the heading loop sees no jump; the aircraft's
+        own heading and altitude when omitted. ``wind_mps`` (north, east) carries the wind
+        estimate over. Reach events, laps and the lead delays learnt are kept.
+
+        Raises
+        ------
+        IndexError
+            ``target`` is not a waypoint index.
+        """
+        if not 0 <= target < len(self.points):
+            raise IndexError(f"waypoint {target} is not in 0..{len(self.points) - 1}")
+        self._started = True
+        if reference is None:
+            self._smoother.reset(self.settings.airspeed_mps, nav.altitude_m, nav.heading_rad)
+        else:
+            self._smoother.reset(reference.u_ref_mps, reference.h_ref_m, reference.psi_ref_rad,
+                                 reference.turn_rate_ref_radps)
+        if wind_mps is not None:
+            self._wind_north, self._wind_east = float(wind_mps[0]), float(wind_mps[1])
+        self._turn, self._turn_line, self._short = None, None, False
+        self._corner, self._landing = False, None
+        self._phase = Phase.APPROACH
+        self._target, self._leg_index, self._track_index = target, -1, -1
+        self._lead_index = None
+        point = self.points[target]
+        if math.hypot(point[0] - nav.north_m, point[1] - nav.east_m) > self._radius:
+            self._leg = self._track = Leg(nav.north_m, nav.east_m, point[0], point[1])
+            self._lead_index = self._lead_line_after(target)
+        else:  # inside its circle already: reached now, on to the leg after it
+            if target > 0:  # the line held if it is the last waypoint
+                self._leg = self._track = self.legs[target - 1]
+                self._leg_index = self._track_index = target - 1
             self._reach(nav.north_m, nav.east_m, nav.heading_rad, passed=False)
 
     def _next_leg(self, index: int) -> int | None:
