@@ -167,7 +167,7 @@ def prepare(settings: CampaignSettings):
 
 
 def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
-        observer=None) -> Flight:
+        observer=None, navigator=None) -> Flight:
     """Fly one run; see the module docstring.
 
     Parameters
@@ -182,6 +182,13 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
     observer : callable, optional
         Called as ``observer(state, reference, output, phi_ref_rad)`` at every log row
         (the telemetry hook of ``campaigns.fly``).
+    navigator : callable, optional
+        Called once as ``navigator(guidance, heading_loop)`` with the flight's mission
+        guidance and heading loop; the object it returns is updated every guidance
+        period instead of the mission guidance (its ``update(nav)`` returns the reference,
+        a reference in phase ``DONE`` ends the flight): the flight modes a ground station
+        commands (:class:`campaigns.flight_modes.Navigator`). Without one the mission
+        guidance is updated directly.
 
     Raises
     ------
@@ -199,6 +206,7 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
     plant = Plant(plant_settings_for(settings, spec, mission))
     guidance = WaypointGuidance(mission, gsettings)
     heading = HeadingLoop(gsettings)
+    steer = guidance if navigator is None else navigator(guidance, heading)
     autopilot = (make_autopilot(settings.controller, settings.controller_dt_s)
                  if fault is None else None)
 
@@ -226,8 +234,8 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
             guide = k % n_guid == 0
             if guide:
                 s = plant.state
-                ref = guidance.update(NavState(s.north_m, s.east_m, s.h_m, s.v_north_mps,
-                                               s.v_east_mps, s.psi_rad, s.airspeed_mps))
+                ref = steer.update(NavState(s.north_m, s.east_m, s.h_m, s.v_north_mps,
+                                            s.v_east_mps, s.psi_rad, s.airspeed_mps))
                 phi_ref = heading.update(ref.psi_ref_rad, s.psi_rad, ref.turn_rate_ref_radps,
                                          s.airspeed_mps)
             if k % n_ctrl == 0:
