@@ -61,13 +61,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stop each run at S simulated seconds (default 0: mission end)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--mavlink", metavar="URL", default=None,
-                   help="stream run 0 over MAVLink 2, e.g. udpout:127.0.0.1:14550 "
-                        "(see campaigns.telemetry)")
+                   help="stream every run over MAVLink 2, run i as system i + 1, e.g. "
+                        "udpout:127.0.0.1:14550 (a listening udpin/tcpin address: port + i "
+                        "for run i; see campaigns.telemetry)")
     pace = p.add_mutually_exclusive_group()
     pace.add_argument("--realtime", action="store_true",
-                      help="with --mavlink: run 0 follows the wall clock (the default)")
+                      help="with --mavlink: the runs follow the wall clock (the default)")
     pace.add_argument("--speedup", type=float, default=None, metavar="X",
-                      help="with --mavlink: run 0 flies X times faster than real time")
+                      help="with --mavlink: the runs fly X times faster than real time")
     p.add_argument("--config", metavar="TOML", default=None,
                    help="take the settings from a campaign.toml (flags given override it)")
     # tests only: break run INDEX on purpose (its plant diverges) to exercise failure handling
@@ -101,6 +102,19 @@ def _settings_from_args(args: argparse.Namespace) -> CampaignSettings:
                                        not in base):
         base["controller_dt_s"] = CONTROLLERS[base.get("controller", "smpc")]
     return CampaignSettings(**base)
+
+
+def _check_mavlink(url: str, runs: int) -> None:
+    """Every run needs its own system id (1..250) and, on a listening address, a port."""
+    from campaigns.telemetry import url_for_run
+
+    if runs > 250:
+        raise UsageError(f"--mavlink: each run is a system id 1..250, so at most 250 runs "
+                         f"(got {runs})")
+    try:
+        url_for_run(url, runs - 1)
+    except ValueError as exc:
+        raise UsageError(f"--mavlink {exc}") from None
 
 
 def _check_mission(settings: CampaignSettings) -> None:
@@ -162,6 +176,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.mavlink is None and (args.speedup is not None or args.realtime):
             raise UsageError("--realtime and --speedup pace the --mavlink run: give --mavlink")
         settings = _settings_from_args(args)
+        if args.mavlink is not None:
+            _check_mavlink(args.mavlink, settings.runs)
         if args.inject_divergence is not None and not (
                 0 <= args.inject_divergence < settings.runs):
             raise UsageError("--inject-divergence: expected a run index")

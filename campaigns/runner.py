@@ -43,27 +43,37 @@ class FaultInjection:
 
 @dataclass(frozen=True)
 class TelemetryRequest:
-    """Stream run 0 over MAVLink (``campaigns.telemetry``) to ``url``, paced ``speedup``
-    times faster than real time. The link is opened inside the worker that flies run 0."""
+    """Stream every run over MAVLink (``campaigns.telemetry``) to ``url``, run ``i`` as
+    system ``i + 1``, paced ``speedup`` times faster than real time. Each run's link is
+    opened inside the worker that flies it (on port + ``i`` for an address it listens on,
+    :func:`campaigns.telemetry.url_for_run`). A ground station sees the runs and their
+    missions, parameters and modes, but cannot change them: the flights are the
+    campaign's, bit for bit the same as without telemetry."""
 
     url: str
     speedup: float = 1.0
 
 
+#: What a ground station is told when it tries to change a campaign's run.
+CAMPAIGN_READ_ONLY = "campaign run: the flight is fixed by the campaign settings"
+
+
 def _telemetry_observer(settings: CampaignSettings, spec: RunSpec, request: TelemetryRequest):
-    """(observer, link) for the SIL loop's 10 Hz hook, serving the flown mission."""
+    """(observer, link) for the SIL loop's 10 Hz hook and navigator hook, serving run
+    ``spec.index`` as system ``spec.index + 1``."""
     from campaigns import sil
-    from campaigns.fly import TelemetryObserver
-    from campaigns.telemetry import ParameterTable, VehicleLink
+    from campaigns.flight_modes import DEFAULT_LOITER_RADIUS_M
+    from campaigns.telemetry import ParameterTable, VehicleLink, url_for_run
+    from campaigns.telemetry.observer import TelemetryObserver
 
     mission = sil.mission_for(settings.mission_path)
     g = sil.guidance_settings_for(sil.NOMINAL_AIRSPEED_MPS * spec.speed_scale)
-    parameters = ParameterTable.for_guidance(g.proximity_radius_m, g.airspeed_mps,
-                                             g.max_acceptable_cte_m)
-    parameters.writable = False  # the flight's guidance is fixed by the campaign settings
-    link = VehicleLink(request.url, mission, parameters)
+    parameters = ParameterTable.from_settings(g, DEFAULT_LOITER_RADIUS_M)
+    link = VehicleLink(url_for_run(request.url, spec.index), mission, parameters,
+                       system_id=spec.index + 1, base_settings=g)
+    link.read_only_reason = CAMPAIGN_READ_ONLY
     link.accept_uploads = False
-    return TelemetryObserver(link, mission, request.speedup), link
+    return TelemetryObserver(link, mission, request.speedup, commandable=False), link
 
 
 @dataclass(frozen=True)
@@ -78,7 +88,7 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
                 fault: FaultInjection | None = None,
                 telemetry: TelemetryRequest | None = None, design=None) -> RunOutcome:
     """Fly one run in this process; any exception becomes a failed record with its reason.
-    With ``telemetry``, run 0 is streamed over MAVLink while it flies. ``design`` is the
+    With ``telemetry``, the run is streamed over MAVLink while it flies. ``design`` is the
     campaign's offline design, shipped by the main process (None: this process loads it)."""
     from campaigns import sil
 
@@ -88,11 +98,12 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
     broken = fault is not None and fault.run_index == spec.index
     link = None
     try:
-        observer = None
-        if telemetry is not None and spec.index == 0:
+        observer = navigator = None
+        if telemetry is not None:
             observer, link = _telemetry_observer(settings, spec, telemetry)
+            navigator = observer.attach  # hands the guidance back unchanged: read only
         flight = sil.fly(settings, spec, fault=fault.kind if broken else None,
-                         observer=observer)
+                         observer=observer, navigator=navigator)
     except Exception as exc:  # noqa: BLE001 - a run's failure must not stop the campaign
         wall = time.perf_counter() - start
         partial = getattr(exc, "partial_log", None)
@@ -106,6 +117,7 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
         return RunOutcome(RunRecord(spec, FAILED, reason, wall, metrics, extra), partial)
     finally:
         if link is not None:
+            link.end_flight("run finished", accept_uploads=False)
             link.close()
     wall = time.perf_counter() - start
     metrics = compute_metrics(flight.log, _planned_turn(settings))
@@ -183,7 +195,8 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
     fault : FaultInjection, optional
         Tests only: break one run on purpose.
     telemetry : TelemetryRequest, optional
-        Stream run 0 over MAVLink (paced; its wall time then follows the pacing).
+        Stream every run over MAVLink, each as its own system (paced: the runs' wall
+        times then follow the pacing).
     """
     out_dir = Path(out_dir)
     (out_dir / "runs").mkdir(parents=True, exist_ok=True)

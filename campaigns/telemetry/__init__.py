@@ -1,0 +1,10 @@
+"""MAVLink 2 telemetry of simulated flights, and the vehicle's side of the ground-station
+protocols, so that QGroundControl, Mission Planner or MAVProxy show a flight as a vehicle
+and can command it (:mod:`campaigns.telemetry.link` says what is sent and answered)."""
+
+from campaigns.telemetry.link import COMPONENT_ID, SYSTEM_ID, VehicleLink, url_for_run
+from campaigns.telemetry.parameters import PARAMETERS, ParameterTable
+from campaigns.telemetry.streams import Pacer, TelemetrySample
+
+__all__ = ["COMPONENT_ID", "PARAMETERS", "SYSTEM_ID", "Pacer", "ParameterTable",
+           "TelemetrySample", "VehicleLink", "url_for_run"]

@@ -1,0 +1,174 @@
+"""A simulated vehicle that a ground station flies: wait for a mission, fly it, report, wait.
+
+:class:`Vehicle` is what ``python -m campaigns.fly`` runs. Between flights it sends
+heartbeats and accepts mission uploads; each accepted (or given) mission is flown by the
+SIL loop with the SMPC (or LQMPC) autopilot, commandable from the ground station
+(:mod:`campaigns.flight_modes`, :mod:`campaigns.telemetry.commands`), paced against the
+wall clock. A flight ends when its mission is done, when the ground station ends it (a
+forced disarm), or at the time limit; a flight that fails (the plant departs, the
+autopilot raises) is reported (``STATUSTEXT`` and stderr) and the vehicle waits for the
+next mission: a failure never ends the vehicle process.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from campaigns.flight_modes import DEFAULT_LOITER_RADIUS_M
+from campaigns.telemetry.link import VehicleLink
+from campaigns.telemetry.mavlink import mavlink
+from campaigns.telemetry.observer import TelemetryObserver
+from campaigns.telemetry.parameters import ParameterTable
+
+__all__ = ["FlightReport", "Vehicle", "VehicleOptions"]
+
+#: Default time limit of a flight, s: about the battery's endurance at cruise (70 min).
+DEFAULT_FLIGHT_LIMIT_S = 4500.0
+
+
+@dataclass(frozen=True)
+class VehicleOptions:
+    """How the vehicle flies its missions.
+
+    Attributes
+    ----------
+    controller : str
+        ``smpc`` or ``lqmpc``.
+    speedup : float
+        Simulated seconds per wall second (``math.inf``: as fast as it goes).
+    seed : int
+        Turbulence seed of every flight (the plant's seed is ``seed + 1``).
+    wind_mps, wind_to_deg : float
+        Steady wind, m/s, toward ``wind_to_deg`` (degrees clockwise from north).
+    max_sim_time_s : float
+        Time limit of a flight, s.
+    inject_divergence : bool
+        Tests only: the first flight's autopilot is replaced by a fixed command, so the
+        plant departs and the flight fails.
+    """
+
+    controller: str = "smpc"
+    speedup: float = 1.0
+    seed: int = 0
+    wind_mps: float = 0.0
+    wind_to_deg: float = 0.0
+    max_sim_time_s: float = DEFAULT_FLIGHT_LIMIT_S
+    inject_divergence: bool = False
+
+
+@dataclass(frozen=True)
+class FlightReport:
+    """How a flight ended: ``ok`` (it ended normally), one line for the pilot, its log
+    (None if nothing was flown) and the telemetry counters."""
+
+    ok: bool
+    text: str
+    log: object
+    samples: int
+
+
+class Vehicle:
+    """The vehicle process's state: the link, its parameters, the flights flown.
+
+    Parameters
+    ----------
+    url : str
+        pymavlink connection string.
+    options : VehicleOptions
+        How missions are flown.
+    """
+
+    def __init__(self, url: str, options: VehicleOptions) -> None:
+        from campaigns.sil import NOMINAL_AIRSPEED_MPS, guidance_settings_for
+
+        self.options = options
+        base = guidance_settings_for(NOMINAL_AIRSPEED_MPS)
+        parameters = ParameterTable.from_settings(base, DEFAULT_LOITER_RADIUS_M)
+        self.link = VehicleLink(url, None, parameters, base_settings=base)
+        self.link.check_start = self._check_start
+        self.flights = 0
+        self._divergence_pending = options.inject_divergence
+
+    def _settings(self, scenario: str, mission_path: str):
+        from campaigns.settings import CampaignSettings
+
+        o = self.options
+        return CampaignSettings(scenario=scenario, mission_path=mission_path,
+                                controller=o.controller,
+                                controller_dt_s=0.1 if o.controller == "smpc" else 0.01,
+                                seed=o.seed, runs=1, uncertainty=0.0,
+                                wind_max_mps=abs(o.wind_mps), wind_to_deg=o.wind_to_deg,
+                                max_sim_time_s=o.max_sim_time_s)
+
+    def _spec(self):
+        from campaigns.montecarlo import RunSpec
+
+        o = self.options
+        return RunSpec(index=0, seed=o.seed, mass_scale=1.0, speed_scale=1.0,
+                       inertia_scale=1.0, wind_mps=o.wind_mps, wind_to_deg=o.wind_to_deg,
+                       turbulence_seed=o.seed + 1)
+
+    def _check_start(self, mission) -> None:
+        """Raise ValueError if the plant cannot start a flight of ``mission``."""
+        from campaigns.sil import plant_settings_for
+
+        plant_settings_for(self._settings("uploaded", "<upload>"), self._spec(), mission)
+
+    def wait_for_mission(self, timeout_s: float):
+        """Heartbeats and answers until a mission is uploaded (returned), or None after
+        ``timeout_s`` of wall time."""
+        link = self.link
+        link.uploaded = None
+        link.accept_uploads = True
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            link.idle()
+            if link.uploaded is not None:
+                return link.uploaded
+            time.sleep(0.01)
+        return None
+
+    def fly(self, mission, scenario: str = "uploaded", mission_path: str | None = None
+            ) -> FlightReport:
+        """Fly ``mission`` (from ``mission_path`` if it is a file; written to a temporary
+        ``.plan`` otherwise) and report; never raises for a failed flight."""
+        from campaigns import sil
+        from guidance.mission_files import write_plan
+
+        with tempfile.TemporaryDirectory(prefix="mh850-fly-") as tmp:
+            if mission_path is None:
+                mission_path = str(write_plan(mission, Path(tmp) / "uploaded.plan"))
+            settings = self._settings(scenario, mission_path)
+            observer = TelemetryObserver(self.link, mission, self.options.speedup)
+            fault = "diverge" if self._divergence_pending else None
+            self._divergence_pending = False
+            self.flights += 1
+            try:
+                flight = sil.fly(settings, self._spec(), fault=fault, observer=observer,
+                                 navigator=observer.attach)
+            except KeyboardInterrupt:
+                self.link.end_flight("flight interrupted", mavlink.MAV_SEVERITY_WARNING)
+                raise
+            except Exception as error:  # noqa: BLE001 - a failed flight must not end the vehicle
+                partial = getattr(error, "partial_log", None)
+                flown = partial["time_s"][-1] if partial is not None and len(partial) else 0.0
+                text = " ".join(f"flight failed after {flown:.1f} s: {error}".split())
+                self.link.end_flight(text[:200], mavlink.MAV_SEVERITY_ERROR)
+                return FlightReport(False, text, partial, observer.samples)
+        log = flight.log
+        reached = int(log["waypoints_reached"][-1])
+        navigator = observer.navigator
+        why = ("ended by the ground station" if navigator is not None and navigator.stop_requested
+               else "mission complete" if bool(log["mission_done"][-1])
+               else f"time limit {settings.max_sim_time_s:g} s")
+        text = (f"flight ended ({why}): {log['time_s'][-1]:.1f} s, waypoints reached "
+                f"{reached}/{len(mission.waypoints)}, battery {log['battery_soc_pct'][-1]:.1f} %")
+        self.link.end_flight(text)
+        return FlightReport(True, text, log, observer.samples)
+
+    def close(self) -> None:
+        """Close the link."""
+        self.link.close()
