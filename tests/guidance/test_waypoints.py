@@ -212,3 +212,109 @@ def test_the_lead_delay_is_learnt_from_the_aircraft():
     learnt, kept = fly(0.5).cte_statistics(), fly(0.0).cte_statistics()
     assert learnt.rms_m < kept.rms_m - 0.2
     assert learnt.max_m < kept.max_m
+
+
+# ---------------------------------------------------------------- settings changed in flight
+
+
+def _flight(guidance, seconds, settings=None, start=(0.0, -300.0), heading=math.pi / 2,
+            on_step=None):
+    """Fly the kinematic aircraft with ``guidance``; (north, east, reference) per period."""
+    from guidance.heading_loop import HeadingLoop
+    from guidance.kinematic import KinematicAircraft
+
+    settings = settings or guidance.settings
+    aircraft = KinematicAircraft(start[0], start[1], 100.0, heading)
+    loop = HeadingLoop(settings)
+    rows = []
+    for step in range(round(seconds / settings.guidance_period_s)):
+        if on_step is not None:
+            on_step(step, guidance, loop, aircraft)
+        nav = aircraft.nav_state()
+        ref = guidance.update(nav)
+        phi = loop.update(ref.psi_ref_rad, nav.heading_rad, ref.turn_rate_ref_radps)
+        aircraft.advance(phi, ref.h_ref_m, settings.guidance_period_s)
+        rows.append((nav.north_m, nav.east_m, ref))
+    return rows
+
+
+def test_retune_before_the_first_update_is_building_with_the_settings():
+    tuned = GuidanceSettings(proximity_radius_m=35.0, airspeed_mps=14.0, bank_limit_deg=28.0,
+                             turn_rate_limit_dps=17.0, max_acceptable_cte_m=3.0)
+    built = _flight(WaypointGuidance(SQUARE, tuned), 150.0)
+    retuned_guidance = WaypointGuidance(SQUARE)
+    retuned_guidance.retune(tuned)
+    retuned = _flight(retuned_guidance, 150.0, tuned)
+    assert [r[2] for r in built] == [r[2] for r in retuned]  # every reference, bit for bit
+    assert [r[:2] for r in built] == [r[:2] for r in retuned]
+
+
+def test_a_proximity_radius_changed_in_flight_applies_from_the_next_update():
+    def widen(step, guidance, loop, aircraft):
+        if step == 250:  # 25 s in, on the first leg, 350 m before its corner
+            guidance.retune(GuidanceSettings(proximity_radius_m=60.0))
+
+    guidance = WaypointGuidance(SQUARE)
+    _flight(guidance, 120.0, on_step=widen)
+    first, corner = guidance.reach_events[0], guidance.reach_events[1]
+    assert first.distance_m <= 20.0  # reached with the old radius
+    assert 50.0 < corner.distance_m <= 60.0  # the corner with the new one
+    plain = WaypointGuidance(SQUARE)
+    _flight(plain, 120.0)
+    assert plain.reach_events[1].distance_m <= 20.0
+
+
+def test_a_retune_the_mission_cannot_take_changes_nothing():
+    guidance = WaypointGuidance(LINE)
+    before = guidance.settings
+    with pytest.raises(ValueError, match="shorter than the 450.0 m proximity radius"):
+        guidance.retune(GuidanceSettings(proximity_radius_m=450.0))
+    with pytest.raises(ValueError, match="guidance_period_s"):
+        guidance.retune(GuidanceSettings(guidance_period_s=0.05))
+    assert guidance.settings is before
+
+
+def test_resume_flies_to_the_waypoint_given_then_on():
+    guidance = WaypointGuidance(SQUARE)
+    rows = _flight(guidance, 25.0)
+    assert [e.waypoint for e in guidance.reach_events] == [0]
+    last = rows[-1][2]
+    # from a point off the mission, with the references flown until now
+    away = nav(-150.0, 200.0, 0.3)
+    guidance.resume(away, 2, last, (0.4, 0.0))
+    assert guidance.target == 2 and guidance.phase is Phase.APPROACH
+    assert guidance.wind_estimate_mps == (0.4, 0.0)
+    ref = guidance.update(away)
+    assert ref.psi_ref_rad == pytest.approx(last.psi_ref_rad, abs=0.05)  # no jump
+    assert (ref.leg, ref.target) == (-1, 2)
+    rows = _flight(guidance, 200.0, start=(-150.0, 200.0), heading=0.3)
+    assert [e.waypoint for e in guidance.reach_events] == [0, 2, 3]
+    assert guidance.done
+    with pytest.raises(IndexError):
+        guidance.resume(away, 4)
+
+
+def test_resume_inside_the_circle_reaches_it_at_once():
+    guidance = WaypointGuidance(SQUARE)
+    guidance.resume(nav(5.0, 395.0, math.pi / 2), 1)
+    assert [e.waypoint for e in guidance.reach_events] == [1]
+    assert guidance.target == 2
+    ref = guidance.update(nav(5.0, 396.0, math.pi / 2))
+    assert ref.leg == 1 and ref.phase is Phase.TURN
+
+
+def test_heading_loop_retune_keeps_its_state():
+    from guidance.heading_loop import HeadingLoop
+
+    loop = HeadingLoop(GuidanceSettings())
+    for _ in range(100):
+        phi = loop.update(1.0, 0.0)
+    assert phi == pytest.approx(math.radians(30.0))
+    loop.retune(GuidanceSettings(bank_limit_deg=20.0, bank_rate_limit_dps=5.0,
+                                 turn_rate_limit_dps=15.0))
+    phi = loop.update(1.0, 0.0)
+    # from where it was, down at the new rate limit toward the new bank limit
+    assert phi == pytest.approx(math.radians(30.0 - 0.5))
+    for _ in range(30):
+        phi = loop.update(1.0, 0.0)
+    assert phi == pytest.approx(math.radians(20.0))
