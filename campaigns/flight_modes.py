@@ -265,7 +265,7 @@ def check_loiter_radius(settings: GuidanceSettings, radius_m: float) -> None:
     :data:`MAX_LOITER_RADIUS_M`."""
     smallest = min_loiter_radius_m(settings)
     if not (math.isfinite(radius_m) and smallest <= radius_m <= MAX_LOITER_RADIUS_M):
-        raise ValueError(f"loiter radius {radius_m:g} m is outside [{smallest:.1f}, "
+        raise ValueError(f"loiter_radius_m {radius_m:g} m is outside [{smallest:.1f}, "
                          f"{MAX_LOITER_RADIUS_M:g}] m (turn_rate_limit_dps "
                          f"{settings.turn_rate_limit_dps:g} deg/s at airspeed_mps "
                          f"{settings.airspeed_mps:g} m/s)")

@@ -110,8 +110,9 @@ def main(argv: list[str] | None = None) -> int:
             link = vehicle.link
             if report.ok:
                 flown_ok += 1
-                print(f"{report.text}; telemetry samples {report.samples}, messages "
-                      f"received {link.received}, send errors {link.send_errors}", flush=True)
+                print(f"{report.text}; {report.wall_s:.1f} s wall; telemetry samples "
+                      f"{report.samples}, messages received {link.received}, send errors "
+                      f"{link.send_errors}", flush=True)
             else:
                 print(f"{PROG}: {report.text}", file=sys.stderr, flush=True)
     except KeyboardInterrupt:

@@ -215,8 +215,7 @@ def _change_speed(link, a: dict) -> str:
     reason = link.set_parameter("AIRSPD_CRUISE", float(speed))
     if reason:
         raise _Refused(DENIED, f"airspeed not changed: {reason}")
-    link.send_param("AIRSPD_CRUISE")
-    return f"airspeed {speed:g} m/s"
+    return f"airspeed {speed:g} m/s"  # AIRSPD_CRUISE is echoed after the ack
 
 
 def _arm_disarm(link, a: dict) -> str:
@@ -323,6 +322,8 @@ def after_ack(link, message, result: int) -> None:
         wanted = mavlink.MAVLINK_MSG_ID_HOME_POSITION
     elif command == mavlink.MAV_CMD_REQUEST_MESSAGE:
         wanted = int(message.param1)
+    elif command == mavlink.MAV_CMD_DO_CHANGE_SPEED:
+        link.send_param("AIRSPD_CRUISE")  # the parameter it changed, for the GCS's list
     if wanted == mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
         link.send_version()
     elif wanted == mavlink.MAVLINK_MSG_ID_HOME_POSITION:

@@ -40,6 +40,7 @@ into the flight.
 from __future__ import annotations
 
 import math
+import socket
 import struct
 import time
 
@@ -371,6 +372,11 @@ class VehicleLink:
     # --- receiving ----------------------------------------------------------------------
     def poll(self, max_messages: int = 50) -> None:
         """Answer the messages waiting on the link (never blocks, never raises)."""
+        redial = getattr(self.connection, "redial", None)
+        if redial is not None:
+            redial.tick()
+            if redial.lost_since is not None:
+                return
         for _ in range(max_messages):
             try:
                 message = self.connection.recv_match(blocking=False)
@@ -619,13 +625,17 @@ class VehicleLink:
         self._send(self.mav.command_ack_send, command, result, 0, 0, *self._peer(message))
 
     def _on_command(self, message) -> None:
-        result, text = commands.execute(self, message)
+        try:
+            result, text = commands.execute(self, message)
+        except (ValueError, OverflowError, TypeError):  # NaN or inf where a number is read
+            result, text = mavlink.MAV_RESULT_DENIED, "command parameters are not valid numbers"
         self._ack(message, message.command, result)
         self._report(result, text)
         commands.after_ack(self, message, result)
 
     def _on_set_mode(self, message) -> None:
         result, text = commands.set_mode(self, int(message.base_mode), int(message.custom_mode))
+        # (integers by the message's own fields: nothing to refuse as not a number)
         self._ack(message, mavlink.MAVLINK_MSG_ID_SET_MODE, result)
         self._report(result, text)
 
@@ -660,7 +670,7 @@ class VehicleLink:
         """Close the connection."""
         try:
             self.connection.close()
-        except OSError:
+        except (OSError, AttributeError):  # a TCP client whose socket is already gone
             pass
 
 
@@ -690,12 +700,63 @@ def url_for_run(url: str, index: int) -> str:
 
 
 def _open(url: str, system_id: int):
-    """A pymavlink connection that never blocks the flight: a TCP client connects once and
-    does not retry in the send path (pymavlink's reconnect sleeps between attempts)."""
-    autoreconnect = not url.startswith("tcp:")
-    return mavutil.mavlink_connection(url, source_system=system_id,
-                                      source_component=COMPONENT_ID,
-                                      autoreconnect=autoreconnect)
+    """A pymavlink connection that never blocks the flight. pymavlink's TCP client
+    reconnects in its send and receive calls, sleeping a second between attempts; here it
+    does not (:class:`_TcpRedial` dials again between the flight's steps instead)."""
+    is_tcp_client = url.startswith("tcp:")
+    connection = mavutil.mavlink_connection(url, source_system=system_id,
+                                            source_component=COMPONENT_ID,
+                                            autoreconnect=not is_tcp_client)
+    if is_tcp_client:
+        _TcpRedial(connection)
+    return connection
+
+
+class _TcpRedial:
+    """Keeps a pymavlink TCP client from blocking when its ground station goes away: the
+    lost socket is closed (sends are dropped, receives find nothing), and every
+    :data:`REDIAL_S` of wall time one connection attempt of at most :data:`DIAL_TIMEOUT_S`
+    is made from :meth:`VehicleLink.poll`, so a ground station that comes back is found."""
+
+    REDIAL_S = 5.0
+    DIAL_TIMEOUT_S = 0.05
+
+    def __init__(self, connection) -> None:
+        self.connection = connection
+        self.lost_since: float | None = None
+        self._last_attempt = 0.0
+        connection.handle_eof = self.lost
+        connection.handle_disconnect = self.lost
+        connection.redial = self
+
+    def lost(self) -> None:
+        """The peer closed or reset the connection."""
+        port = self.connection.port
+        if port is not None:
+            try:
+                port.close()
+            except OSError:
+                pass
+        self.connection.port = None
+        if self.lost_since is None:
+            self.lost_since = time.monotonic()
+
+    def tick(self) -> None:
+        """Dial again if the connection is lost and the last attempt is old enough."""
+        now = time.monotonic()
+        if self.lost_since is None or now - self._last_attempt < self.REDIAL_S:
+            return
+        self._last_attempt = now
+        try:
+            port = socket.create_connection(self.connection.destination_addr,
+                                            timeout=self.DIAL_TIMEOUT_S)
+        except OSError:
+            return
+        port.setblocking(False)
+        port.setsockopt(socket.SOL_TCP, socket.TCP_NODELAY, 1)
+        self.connection.port = port
+        self.connection.fd = port.fileno()
+        self.lost_since = None
 
 
 _HANDLERS = {

@@ -62,12 +62,13 @@ class VehicleOptions:
 @dataclass(frozen=True)
 class FlightReport:
     """How a flight ended: ``ok`` (it ended normally), one line for the pilot, its log
-    (None if nothing was flown) and the telemetry counters."""
+    (None if nothing was flown), the telemetry samples sent and the wall time it took."""
 
     ok: bool
     text: str
     log: object
     samples: int
+    wall_s: float
 
 
 class Vehicle:
@@ -146,6 +147,7 @@ class Vehicle:
             fault = "diverge" if self._divergence_pending else None
             self._divergence_pending = False
             self.flights += 1
+            started = time.monotonic()
             try:
                 flight = sil.fly(settings, self._spec(), fault=fault, observer=observer,
                                  navigator=observer.attach)
@@ -157,7 +159,8 @@ class Vehicle:
                 flown = partial["time_s"][-1] if partial is not None and len(partial) else 0.0
                 text = " ".join(f"flight failed after {flown:.1f} s: {error}".split())
                 self.link.end_flight(text[:200], mavlink.MAV_SEVERITY_ERROR)
-                return FlightReport(False, text, partial, observer.samples)
+                return FlightReport(False, text, partial, observer.samples,
+                                    time.monotonic() - started)
         log = flight.log
         reached = int(log["waypoints_reached"][-1])
         navigator = observer.navigator
@@ -167,7 +170,7 @@ class Vehicle:
         text = (f"flight ended ({why}): {log['time_s'][-1]:.1f} s, waypoints reached "
                 f"{reached}/{len(mission.waypoints)}, battery {log['battery_soc_pct'][-1]:.1f} %")
         self.link.end_flight(text)
-        return FlightReport(True, text, log, observer.samples)
+        return FlightReport(True, text, log, observer.samples, time.monotonic() - started)
 
     def close(self) -> None:
         """Close the link."""

@@ -247,8 +247,10 @@ def test_resume_with_other_settings_is_refused(pool_campaign, short_mission, cap
     assert (out / "summary.json").read_text() == before
 
 
-def test_mavlink_streams_run_0(short_mission, tmp_path):
-    """``--mavlink`` streams run 0 to a ground station (a pymavlink peer on loopback)."""
+def test_mavlink_streams_every_run_as_its_own_system(pool_campaign, short_mission, tmp_path):
+    """``--mavlink`` streams each run as system ``index + 1`` to a ground station (a pymavlink
+    peer on loopback), and the flights are the pool campaign's, bit for bit (its first
+    8 s: the same runs, only cut short)."""
     import socket
 
     os.environ.setdefault("MAVLINK20", "1")
@@ -259,14 +261,15 @@ def test_mavlink_streams_run_0(short_mission, tmp_path):
         port = probe.getsockname()[1]
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}")
     out = tmp_path / "mav"
-    cmd = [sys.executable, "-m", "campaigns.run", str(short_mission), "--runs", "2",
-           "--workers", "1", "--no-plots", "--max-sim-time", "8", "--out", str(out),
-           "--mavlink", f"udpout:127.0.0.1:{port}", "--speedup", "8"]
+    cmd = [sys.executable, "-m", "campaigns.run", str(short_mission), "--runs", str(RUNS),
+           "--seed", "5", "--workers", "1", "--no-plots", "--max-sim-time", "8", "--out",
+           str(out), "--mavlink", f"udpout:127.0.0.1:{port}", "--speedup", "20"]
     env = dict(os.environ, PYTHONPATH=str(REPO), MAVLINK20="1")
     proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE)
-    seen: dict[str, int] = {}
-    positions = []
+    positions: dict[int, list] = {}
+    modes = set()
+    asked, answers = False, []
     try:
         deadline = time.monotonic() + 180
         while time.monotonic() < deadline:
@@ -275,17 +278,42 @@ def test_mavlink_streams_run_0(short_mission, tmp_path):
                 if proc.poll() is not None:
                     break
                 continue
-            seen[msg.get_type()] = seen.get(msg.get_type(), 0) + 1
             if msg.get_type() == "GLOBAL_POSITION_INT":
-                positions.append((msg.lat * 1e-7, msg.lon * 1e-7, msg.relative_alt * 1e-3))
+                positions.setdefault(msg.get_srcSystem(), []).append(
+                    (msg.lat * 1e-7, msg.lon * 1e-7, msg.relative_alt * 1e-3))
+            elif msg.get_type() == "HEARTBEAT" and msg.system_status == 4:  # ACTIVE
+                modes.add((msg.get_srcSystem(), mavutil.mode_string_v10(msg)))
+            elif msg.get_type() in ("COMMAND_ACK", "PARAM_VALUE"):
+                answers.append((msg.get_srcSystem(), msg))
+            if (msg.get_type() == "ATTITUDE" and msg.time_boot_ms > 4000 and not asked
+                    and msg.get_srcSystem() == 2):
+                # a ground station that tries to change a run (RTL, WP_RADIUS) is told no
+                asked = True
+                gcs.mav.command_long_send(2, 1, 20, 0, 0, 0, 0, 0, 0, 0, 0)
+                gcs.mav.param_set_send(2, 1, b"WP_RADIUS", 50.0, 9)
     finally:
         proc.wait(timeout=120)
         gcs.close()
     assert proc.returncode == 0, proc.stderr.read().decode()[-2000:]
-    assert seen.get("HEARTBEAT", 0) >= 1
-    # 8 s simulated at 10 Hz: about 80 position messages of run 0 only
-    assert 40 <= seen.get("GLOBAL_POSITION_INT", 0) <= 100
-    lat, lon, alt = positions[-1]
-    assert abs(lat - 45.0) < 0.01 and abs(lon - 9.0) < 0.01 and abs(alt - 100.0) < 10.0
+    assert sorted(positions) == [1, 2, 3]
+    ack = next(m for system, m in answers if system == 2 and m.get_type() == "COMMAND_ACK")
+    assert ack.command == 20 and ack.result == 2  # RTL: MAV_RESULT_DENIED
+    echo = next(m for system, m in answers if system == 2 and m.get_type() == "PARAM_VALUE")
+    assert (echo.param_id, echo.param_value) == ("WP_RADIUS", 20.0)
+    assert modes == {(1, "AUTO"), (2, "AUTO"), (3, "AUTO")}
+    for system, track in positions.items():
+        # 8 s simulated at 10 Hz: about 80 positions of each run
+        assert 60 <= len(track) <= 90, (system, len(track))
+        lat, lon, alt = track[-1]
+        assert abs(lat - 45.0) < 0.01 and abs(lon - 9.0) < 0.01 and abs(alt - 100.0) < 10.0
     summary = json.loads((out / "summary.json").read_text())
-    assert [r["status"] for r in summary["runs"]] == ["completed", "completed"]
+    assert [r["status"] for r in summary["runs"]] == ["completed"] * RUNS
+    _, pool = pool_campaign
+    keep = [i for i, c in enumerate(COLUMNS) if c not in TIMING_COLUMNS]
+    for index in range(RUNS):
+        streamed = read_log(out / "runs" / f"run_{index:03d}.csv")
+        flown = read_log(pool / "runs" / f"run_{index:03d}.csv")
+        rows = len(streamed)
+        assert rows == 81
+        assert np.array_equal(streamed.data[:, keep], flown.data[:rows, keep], equal_nan=True), \
+            f"run {index} streamed is not the run flown without telemetry"

@@ -26,6 +26,8 @@ from campaigns.run import main
     (["{plan}", "--mavlink", "14550"], "--mavlink"),
     (["{plan}", "--mavlink", "udpout:127.0.0.1:14550", "--speedup", "0"], "--speedup"),
     (["{plan}", "--speedup", "4"], "give --mavlink"),
+    (["{plan}", "--runs", "300", "--mavlink", "udpout:127.0.0.1:14550"], "at most 250 runs"),
+    (["{plan}", "--runs", "3", "--mavlink", "udpin:0.0.0.0:65534"], "past 65535"),
 ])
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, argv, needle):
     plan = tmp_path / "m.plan"

@@ -103,7 +103,7 @@ def test_guided_flies_to_the_point_at_its_altitude_and_radius():
     ((30_000.0, 0.0), "30.0 km from home"),
     ((0.0, math.nan), "not a finite position"),
     ((0.0, 100.0, 5.0), "altitude 5.0 m"),
-    ((0.0, 100.0, None, 30.0), "loiter radius 30 m"),
+    ((0.0, 100.0, None, 30.0), "loiter_radius_m 30 m"),
 ])
 def test_a_reposition_it_cannot_fly_is_refused_and_changes_nothing(args, words):
     flight = Flight().fly(5.0)
@@ -146,10 +146,10 @@ def test_settings_changed_in_flight_and_refused():
     assert navigator.loiter.radius_m == 80.0
     # a circle that the new turn rate cannot fly, a radius longer than a leg
     for settings, radius, words in ((GuidanceSettings(turn_rate_limit_dps=8.0), None,
-                                     "loiter radius 80 m"),
+                                     "loiter_radius_m 80 m"),
                                     (GuidanceSettings(proximity_radius_m=500.0), None,
                                      "proximity radius"),
-                                    (slower, 20.0, "loiter radius 20 m")):
+                                    (slower, 20.0, "loiter_radius_m 20 m")):
         with pytest.raises(ValueError, match=words):
             navigator.retune(settings, radius)
         assert navigator.settings is slower and navigator.loiter_radius_m == 80.0

@@ -1,5 +1,7 @@
-"""MAVLink telemetry against a real ground-station peer: a pymavlink GCS in this process,
-the simulated vehicle (`python -m campaigns.fly`) in another."""
+"""MAVLink telemetry against real ground-station peers: a pymavlink ground station in this
+process, the simulated vehicle (``python -m campaigns.fly``, JSBSim and the SMPC) in
+another, and headless MAVProxy. Each flight is short and paced fast (the vehicle's wall
+clock runs 10 to 20 times simulated time)."""
 
 import math
 import os
@@ -7,6 +9,7 @@ import shutil
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -20,12 +23,19 @@ from guidance.mission_files import load_mission, mission_from_local, write_plan 
 mavlink = mavutil.mavlink
 REPO = Path(__file__).resolve().parents[2]
 HOME = (45.4953, 9.7965, 300.0)
+NORTH = 1.0 / 111_132.0  # deg of latitude per metre, near enough at 45 deg
+EAST = NORTH / math.cos(math.radians(HOME[0]))
 
 
 def free_udp_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def local(lat_e7, lon_e7):
+    """(north, east) of a position in degE7 about HOME, m."""
+    return (lat_e7 / 1e7 - HOME[0]) / NORTH, (lon_e7 / 1e7 - HOME[1]) / EAST
 
 
 @pytest.fixture
@@ -39,9 +49,9 @@ def short_mission(tmp_path):
 
 def start_vehicle(url: str, *args: str) -> subprocess.Popen:
     env = dict(os.environ, PYTHONPATH=str(REPO))
-    return subprocess.Popen([sys.executable, "-m", "campaigns.fly", "--mavlink", url,
-                             *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    return subprocess.Popen([sys.executable, "-m", "campaigns.fly", "--mavlink", url, *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            cwd=REPO)
 
 
 class GroundStation:
@@ -63,14 +73,53 @@ class GroundStation:
                 return message
         return None
 
+    def wait(self, kind: str, seconds: float = 30.0, where=lambda m: True):
+        message = self.pump(seconds, until=lambda m: m.get_type() == kind and where(m))
+        assert message is not None, f"no {kind} within {seconds} s"
+        return message
+
     def of(self, kind: str) -> list:
         return [m for m in self.messages if m.get_type() == kind]
+
+    def texts(self) -> list[str]:
+        return [m.text for m in self.of("STATUSTEXT")]
 
     def send(self, name: str, *args) -> None:
         getattr(self.link.mav, f"{name}_send")(*args)
 
+    def command(self, name: str, *params) -> int:
+        number = getattr(mavlink, f"MAV_CMD_{name}")
+        self.send("command_long", 1, 1, number, 0, *(list(params) + [0] * 7)[:7])
+        return self.wait("COMMAND_ACK", 10.0, where=lambda m: m.command == number).result
+
+    def set_param(self, name: str, value: float) -> float:
+        self.send("param_set", 1, 1, name.encode(), value, mavlink.MAV_PARAM_TYPE_REAL32)
+        return self.wait("PARAM_VALUE", 10.0, where=lambda m: m.param_id == name).param_value
+
+    def upload(self, items) -> object:
+        """Upload ``(frame, command, lat, lon, alt)`` items 0..n; the MISSION_ACK."""
+        self.send("mission_count", 1, 1, len(items), mavlink.MAV_MISSION_TYPE_MISSION)
+        while True:
+            message = self.pump(10.0, until=lambda m: m.get_type() in (
+                "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"))
+            assert message is not None, "the vehicle stopped asking for items"
+            if message.get_type() == "MISSION_ACK":
+                return message
+            frame, command, lat, lon, alt = items[message.seq]
+            self.send("mission_item_int", 1, 1, message.seq, frame, command, 0, 1, 0, 0, 0, 0,
+                      round(lat * 1e7), round(lon * 1e7), alt, mavlink.MAV_MISSION_TYPE_MISSION)
+
     def close(self) -> None:
         self.link.close()
+
+
+def mission_items(points):
+    """Home (item 0, frame GLOBAL, its altitude above mean sea level), then waypoints
+    ``(north, east, altitude above home)``."""
+    items = [(mavlink.MAV_FRAME_GLOBAL, 16, HOME[0], HOME[1], HOME[2])]
+    items += [(mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 16, HOME[0] + n * NORTH,
+               HOME[1] + e * EAST, alt) for n, e, alt in points]
+    return items
 
 
 def finish(process: subprocess.Popen, timeout: float = 120.0,
@@ -81,7 +130,7 @@ def finish(process: subprocess.Popen, timeout: float = 120.0,
         gcs.pump(0.2)
     out, err = process.communicate(timeout=max(deadline - time.monotonic(), 1.0))
     if gcs is not None:
-        gcs.pump(0.5)
+        gcs.pump(0.3)
     return process.returncode, out, err
 
 
@@ -92,20 +141,17 @@ def test_streams_the_messages_at_their_rates(short_mission):
                             "--speedup", "20", "--max-sim-time", "30")
     try:
         gcs.pump(60.0, until=lambda m: m.get_type() == "ATTITUDE" and m.time_boot_ms >= 29000)
-        # ask for the mission while it flies
+        # ask for the mission while it flies: home first, then the waypoints
         gcs.send("mission_request_list", 1, 1, mavlink.MAV_MISSION_TYPE_MISSION)
-        count = gcs.pump(10.0, until=lambda m: m.get_type() == "MISSION_COUNT")
-        assert count is not None and count.count == 3
+        count = gcs.wait("MISSION_COUNT", 10.0)
+        assert count.count == 4
         items = []
         for seq in range(count.count):
             gcs.send("mission_request_int", 1, 1, seq, mavlink.MAV_MISSION_TYPE_MISSION)
-            item = gcs.pump(10.0, until=lambda m, s=seq: m.get_type() == "MISSION_ITEM_INT"
-                            and m.seq == s)
-            assert item is not None
-            items.append(item)
+            items.append(gcs.wait("MISSION_ITEM_INT", 10.0, where=lambda m, s=seq: m.seq == s))
         gcs.send("mission_ack", 1, 1, mavlink.MAV_MISSION_ACCEPTED,
                  mavlink.MAV_MISSION_TYPE_MISSION)
-        code, out, err = finish(vehicle)
+        code, out, err = finish(vehicle, gcs=gcs)
     finally:
         vehicle.kill()
         gcs.close()
@@ -113,10 +159,11 @@ def test_streams_the_messages_at_their_rates(short_mission):
 
     beats = gcs.of("HEARTBEAT")
     assert beats and all(b.get_srcSystem() == 1 and b.get_srcComponent() == 1 for b in beats)
-    assert beats[-1].type == mavlink.MAV_TYPE_FIXED_WING
-    assert beats[-1].autopilot == mavlink.MAV_AUTOPILOT_GENERIC
-    assert beats[-1].base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
-    assert beats[-1].base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED
+    flying = [b for b in beats if b.system_status == mavlink.MAV_STATE_ACTIVE]
+    assert flying and flying[-1].type == mavlink.MAV_TYPE_FIXED_WING
+    assert flying[-1].autopilot == mavlink.MAV_AUTOPILOT_GENERIC
+    assert flying[-1].base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    assert mavutil.mode_string_v10(flying[-1]) == "AUTO"
     assert all(m.get_msgbuf()[0] == 0xFD for m in beats)  # MAVLink 2 frames
 
     attitude = gcs.of("ATTITUDE")
@@ -124,11 +171,11 @@ def test_streams_the_messages_at_their_rates(short_mission):
     assert span_s > 25.0
     for kind, rate_hz, slack in (("ATTITUDE", 10, 0.1), ("GLOBAL_POSITION_INT", 10, 0.1),
                                  ("VFR_HUD", 10, 0.1), ("NAV_CONTROLLER_OUTPUT", 10, 0.1),
-                                 ("SYS_STATUS", 1, 0.25), ("BATTERY_STATUS", 1, 0.25)):
+                                 ("BATTERY_STATUS", 1, 0.25), ("GPS_RAW_INT", 1, 0.25),
+                                 ("SYSTEM_TIME", 1, 0.25)):
         rate = len(gcs.of(kind)) / span_s
         assert rate == pytest.approx(rate_hz, rel=slack), kind
-    # heartbeats are also sent while waiting to start; at least 1 Hz over the flight
-    assert len(beats) / span_s >= 0.9
+    assert len(beats) / span_s >= 0.9  # also sent while waiting to start
 
     position = gcs.of("GLOBAL_POSITION_INT")
     for p in position:
@@ -137,127 +184,144 @@ def test_streams_the_messages_at_their_rates(short_mission):
         assert p.alt == pytest.approx((HOME[2] + 100.0) * 1000, abs=8_000)
     speed = [math.hypot(p.vx, p.vy) for p in position]  # cm/s
     assert min(speed) > 900 and max(speed) < 1800
+    gps = gcs.of("GPS_RAW_INT")
+    assert all(g.fix_type == mavlink.GPS_FIX_TYPE_3D_FIX and g.satellites_visible > 6
+               for g in gps)
+    assert abs(gps[-1].lat - position[-1].lat) < 300  # degE7: within 3 m of the position
+    assert gps[-1].vel == pytest.approx(math.hypot(position[-1].vx, position[-1].vy), abs=150)
+    times = gcs.of("SYSTEM_TIME")
+    assert abs(times[-1].time_unix_usec / 1e6 - time.time()) < 120
     hud = gcs.of("VFR_HUD")
-    assert all(8.0 < h.airspeed < 19.0 for h in hud)  # m/s, plausible (control is tested elsewhere)
+    assert all(8.0 < h.airspeed < 19.0 for h in hud)
     assert hud[0].airspeed == pytest.approx(13.5, abs=0.5)  # the trimmed start
     battery = gcs.of("BATTERY_STATUS")
     assert battery[0].battery_remaining >= battery[-1].battery_remaining
     assert battery[-1].current_consumed > battery[0].current_consumed  # mAh, falling charge
     assert 6000 < battery[-1].voltages[0] < 8500  # mV
     assert 100 < battery[-1].current_battery < 1500  # cA
+    # about 70 min at cruise power from a full battery (the model's endurance)
+    assert 3000 < battery[-1].time_remaining < 6000, battery[-1].time_remaining
+    status = gcs.of("SYS_STATUS")[-1]
+    present = status.onboard_control_sensors_present
+    assert status.onboard_control_sensors_health & present == present
+    assert status.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_GEOFENCE
+    home = gcs.of("HOME_POSITION")
+    assert home and home[-1].latitude == round(HOME[0] * 1e7)
+    assert home[-1].altitude == round(HOME[2] * 1000)
     nav = gcs.of("NAV_CONTROLLER_OUTPUT")
     assert all(abs(n.xtrack_error) < 50 for n in nav)
     assert max(n.wp_dist for n in nav) > 100 and min(n.wp_dist for n in nav) < 60
-    assert {m.seq for m in gcs.of("MISSION_CURRENT")} >= {1, 2}
+    assert {m.seq for m in gcs.of("MISSION_CURRENT")} >= {2, 3}
+    # the first waypoint is reached at the start (the flight starts on it), then the second
+    assert [m.seq for m in gcs.of("MISSION_ITEM_REACHED")][:2] == [1, 2]
 
-    # the downloaded mission is the file's
     planned = load_mission(short_mission)
-    for item, w in zip(items, planned.waypoints):
+    assert items[0].frame == mavlink.MAV_FRAME_GLOBAL and items[0].z == pytest.approx(HOME[2])
+    for item, w in zip(items[1:], planned.waypoints, strict=True):
         assert item.command == mavlink.MAV_CMD_NAV_WAYPOINT
         assert item.frame == mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
         assert item.x == round(w.lat_deg * 1e7) and item.y == round(w.lon_deg * 1e7)
         assert item.z == pytest.approx(w.altitude_m)
 
 
-def test_parameters_version_and_unsupported_commands(short_mission):
+#: Home at the origin; the mission starts 300 m north of it and flies two corners.
+SQUARE = [(300.0, 0.0, 100.0), (300.0, 400.0, 100.0), (700.0, 400.0, 100.0),
+          (700.0, 0.0, 100.0)]
+
+
+def closest_approach_m(positions, north, east):
+    return min(math.hypot(n - north, e - east) for n, e in positions)
+
+
+def test_a_ground_station_flies_the_vehicle():
+    """Upload with home as item 0, parameters changed in flight moving the track, RTL to
+    within 100 m of home, the mission resumed, the flight ended by a forced disarm."""
     port = free_udp_port()
     gcs = GroundStation(port)
-    # 40 s of flight at 2x: 20 s of wall time to talk to it
-    vehicle = start_vehicle(f"udpout:127.0.0.1:{port}", "--scenario", str(short_mission),
-                            "--speedup", "2")
+    vehicle = start_vehicle(f"udpout:127.0.0.1:{port}", "--speedup", "10", "--missions", "1",
+                            "--wait-timeout", "60", "--max-sim-time", "400")
     try:
-        assert gcs.pump(60.0, until=lambda m: m.get_type() == "ATTITUDE") is not None
-        gcs.send("param_request_list", 1, 1)
-        gcs.pump(3.0)
-        values = {p.param_id: p for p in gcs.of("PARAM_VALUE")}
-        assert set(values) == {"WP_RADIUS", "AIRSPD_CRUISE", "NAV_MAX_CTE"}
-        assert values["WP_RADIUS"].param_value == pytest.approx(20.0)
-        assert values["AIRSPD_CRUISE"].param_value == pytest.approx(13.5)
-        assert all(p.param_count == 3 for p in values.values())
-        gcs.messages.clear()
-        gcs.send("param_request_read", 1, 1, b"WP_RADIUS", -1)
-        reply = gcs.pump(3.0, until=lambda m: m.get_type() == "PARAM_VALUE")
-        assert reply is not None and reply.param_id == "WP_RADIUS"
-        gcs.send("param_set", 1, 1, b"WP_RADIUS", 60.0, mavlink.MAV_PARAM_TYPE_REAL32)
-        reply = gcs.pump(3.0, until=lambda m: m.get_type() == "PARAM_VALUE")
-        assert reply.param_value == pytest.approx(20.0)  # in flight: the value in use stays
-        gcs.send("command_long", 1, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
-                 mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0)
-        version = gcs.pump(3.0, until=lambda m: m.get_type() == "AUTOPILOT_VERSION")
-        assert version is not None
-        assert version.capabilities & mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
-        gcs.send("command_long", 1, 1, mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 0, 0)
-        ack = gcs.pump(3.0, until=lambda m: m.get_type() == "COMMAND_ACK"
-                       and m.command == mavlink.MAV_CMD_NAV_TAKEOFF)
-        assert ack is not None and ack.result == mavlink.MAV_RESULT_UNSUPPORTED
-        # garbage and a truncated frame on the link: the vehicle keeps flying and answering
-        raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        address = next(iter(gcs.link.clients))  # the vehicle's socket, as the GCS saw it
-        raw.sendto(b"\xfd\x09\x00\x00garbage\xff\xfe" * 20, address)
-        raw.sendto(gcs.link.mav.heartbeat_encode(6, 8, 0, 0, 0).pack(gcs.link.mav)[:7], address)
-        raw.close()
-        gcs.messages.clear()
-        # the stream parser resynchronises on the next frames; a ground station retries
-        for _ in range(5):
-            gcs.send("param_request_read", 1, 1, b"", 1)
-            reply = gcs.pump(0.5, until=lambda m: m.get_type() == "PARAM_VALUE")
-            if reply is not None:
-                break
-        assert reply is not None and reply.param_id == "AIRSPD_CRUISE"
-        assert gcs.of("ATTITUDE"), "the vehicle stopped streaming after the garbage"
-        code, out, err = finish(vehicle)
-    finally:
-        vehicle.kill()
-        gcs.close()
-    assert code == 0, err
-
-
-def upload(gcs: GroundStation, points: list[tuple[float, float, float]]) -> object:
-    gcs.send("mission_count", 1, 1, len(points), mavlink.MAV_MISSION_TYPE_MISSION)
-    while True:
-        message = gcs.pump(10.0, until=lambda m: m.get_type() in (
-            "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"))
-        assert message is not None, "the vehicle stopped asking for items"
-        if message.get_type() == "MISSION_ACK":
-            return message
-        lat, lon, alt = points[message.seq]
-        gcs.send("mission_item_int", 1, 1, message.seq,
-                 mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mavlink.MAV_CMD_NAV_WAYPOINT,
-                 0, 1, 0, 0, 0, 0, round(lat * 1e7), round(lon * 1e7), alt,
-                 mavlink.MAV_MISSION_TYPE_MISSION)
-
-
-def test_upload_a_mission_and_see_it_flown():
-    port = free_udp_port()
-    gcs = GroundStation(port)
-    vehicle = start_vehicle(f"udpout:127.0.0.1:{port}", "--speedup", "20", "--wait-timeout", "60")
-    try:
-        beat = gcs.pump(30.0, until=lambda m: m.get_type() == "HEARTBEAT")
-        assert beat is not None
+        beat = gcs.wait("HEARTBEAT", 60.0)
         assert beat.system_status == mavlink.MAV_STATE_STANDBY  # waiting for a mission
-        # a malformed one first: two identical waypoints
-        bad = upload(gcs, [(HOME[0], HOME[1], 100.0), (HOME[0], HOME[1], 100.0)])
-        assert bad.type == mavlink.MAV_MISSION_INVALID
-        north = 300.0 / 111_132.0  # deg of latitude
-        points = [(HOME[0], HOME[1], 100.0), (HOME[0] + north, HOME[1], 100.0),
-                  (HOME[0] + north, HOME[1] + north / math.cos(math.radians(HOME[0])), 100.0)]
-        ack = upload(gcs, points)
+        assert not beat.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+        ack = gcs.upload(mission_items(SQUARE))
         assert ack.type == mavlink.MAV_MISSION_ACCEPTED
-        gcs.messages.clear()
+        gcs.wait("HEARTBEAT", 10.0, where=lambda m: m.system_status == mavlink.MAV_STATE_ACTIVE)
+        # the first corner (item 2) with the default turn rate, 20 deg/s
+        gcs.wait("MISSION_ITEM_REACHED", 60.0, where=lambda m: m.seq == 2)
+        # the second corner (item 3) at 10 deg/s, twice the turn radius: the turn rate first
+        # is refused (60 m circles are too tight for it), the loiter radius first is not
+        assert gcs.set_param("NAV_TURN_RATE", 10.0) == 20.0
+        assert gcs.set_param("WP_LOITER_RAD", 100.0) == 100.0
+        assert gcs.set_param("NAV_TURN_RATE", 10.0) == 10.0
+        gcs.wait("MISSION_ITEM_REACHED", 60.0, where=lambda m: m.seq == 3)
+        assert gcs.set_param("NAV_TURN_RATE", 20.0) == 20.0
+        assert gcs.set_param("WP_LOITER_RAD", 60.0) == 60.0
+        # return to launch: home, 800 m away
+        assert gcs.command("NAV_RETURN_TO_LAUNCH") == mavlink.MAV_RESULT_ACCEPTED
+        beat = gcs.wait("HEARTBEAT", 10.0, where=lambda m: m.custom_mode == 11)
+        assert mavutil.mode_string_v10(beat) == "RTL"
+        near = gcs.wait("GLOBAL_POSITION_INT", 60.0,
+                        where=lambda m: math.hypot(*local(m.lat, m.lon)) < 100.0)
+        home_reached_ms = near.time_boot_ms
+        gcs.pump(1.5)  # 15 s of circling
+        # continue the mission: toward item 4, where it was going
+        assert gcs.command("MISSION_START") == mavlink.MAV_RESULT_ACCEPTED
+        gcs.wait("MISSION_CURRENT", 10.0, where=lambda m: m.seq == 4 and m.mission_mode == 1)
+        beat = gcs.wait("HEARTBEAT", 10.0, where=lambda m: m.custom_mode == 10)
+        gcs.pump(0.5)
+        assert gcs.command("COMPONENT_ARM_DISARM", 0, 21196) == mavlink.MAV_RESULT_ACCEPTED
         code, out, err = finish(vehicle, gcs=gcs)
     finally:
         vehicle.kill()
         gcs.close()
     assert code == 0, err
-    assert "mission received: 3 waypoints" in out
-    position = gcs.of("GLOBAL_POSITION_INT")
-    assert position, "no telemetry after the upload"
-    north_most = max(p.lat for p in position) / 1e7
-    east_most = max(p.lon for p in position) / 1e7
-    assert north_most == pytest.approx(points[1][0], abs=40 / 111_132.0)
-    assert east_most == pytest.approx(points[2][1], abs=60 / 78_000.0)
-    assert {m.seq for m in gcs.of("MISSION_CURRENT")} >= {1, 2}
-    assert "waypoints reached 3/3" in out
+    assert "mission received: 4 waypoints" in out
+    assert "flight ended (ended by the ground station)" in out
+    texts = gcs.texts()
+    assert any(t.startswith("mission accepted: 4 waypoints") for t in texts)
+    assert any("NAV_TURN_RATE not set" in t for t in texts)
+    positions = [(m.time_boot_ms, *local(m.lat, m.lon)) for m in gcs.of("GLOBAL_POSITION_INT")]
+    track = [(n, e) for _, n, e in positions]
+    # the flight started on item 1, 300 m from home
+    assert math.hypot(*track[0]) == pytest.approx(300.0, abs=15.0)
+    # the corner flown at 10 deg/s is cut twice as wide as the one at 20 deg/s: the
+    # parameter moved the track (an arc of radius R passes R (sqrt(2) - 1) from a 90 deg
+    # corner: 16 m at 38.7 m, 32 m at 77 m)
+    first = closest_approach_m(track, *SQUARE[1][:2])
+    second = closest_approach_m(track, *SQUARE[2][:2])
+    assert first < 22.0 and second > 26.0, (first, second)
+    # home reached, then circled at the loiter radius until the mission resumed
+    circling = [math.hypot(n, e) for t, n, e in positions if home_reached_ms + 8000 < t
+                < home_reached_ms + 14000]
+    assert circling and max(circling) < 100.0 and min(circling) > 20.0
+    reached = [m.seq for m in gcs.of("MISSION_ITEM_REACHED")]
+    assert reached[:3] == [1, 2, 3]
+    ended = gcs.of("HEARTBEAT")[-1]
+    assert ended.system_status == mavlink.MAV_STATE_STANDBY
+
+
+def test_a_failed_flight_does_not_end_the_vehicle():
+    port = free_udp_port()
+    gcs = GroundStation(port)
+    vehicle = start_vehicle(f"udpout:127.0.0.1:{port}", "--speedup", "20", "--missions", "1",
+                            "--wait-timeout", "60", "--max-sim-time", "6",
+                            "--inject-divergence")
+    try:
+        gcs.wait("HEARTBEAT", 60.0)
+        assert gcs.upload(mission_items(SQUARE)).type == mavlink.MAV_MISSION_ACCEPTED
+        failed = gcs.wait("STATUSTEXT", 60.0, where=lambda m: "flight failed" in m.text)
+        assert failed.severity == mavlink.MAV_SEVERITY_ERROR
+        gcs.wait("HEARTBEAT", 10.0, where=lambda m: m.system_status == mavlink.MAV_STATE_STANDBY)
+        assert vehicle.poll() is None  # still there, waiting for a mission
+        assert gcs.upload(mission_items(SQUARE)).type == mavlink.MAV_MISSION_ACCEPTED
+        code, out, err = finish(vehicle, gcs=gcs)
+    finally:
+        vehicle.kill()
+        gcs.close()
+    assert code == 0, err
+    assert "flight failed" in err and "Traceback" not in err
+    assert "flight ended (time limit 6 s): 6.0 s" in out
 
 
 def test_no_ground_station_listening(short_mission):
@@ -266,12 +330,37 @@ def test_no_ground_station_listening(short_mission):
                             "--speedup", "1000", "--max-sim-time", "15")
     code, out, err = finish(vehicle)
     assert code == 0, err
-    assert "flown 15.0 s" in out
+    assert "flight ended (time limit 15 s): 15.0 s" in out
+
+
+@pytest.mark.parametrize("scheme", ["udp", "tcp"])
+def test_a_ground_station_that_goes_away_does_not_slow_the_flight(short_mission, scheme):
+    port = free_udp_port()
+    if scheme == "udp":
+        gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}")
+        url = f"udpout:127.0.0.1:{port}"
+    else:  # a ground station serving TCP, the vehicle its client
+        gcs = mavutil.mavlink_connection(f"tcpin:127.0.0.1:{port}")
+        url = f"tcp:127.0.0.1:{port}"
+    vehicle = start_vehicle(url, "--scenario", str(short_mission), "--speedup", "10",
+                            "--max-sim-time", "30")
+    try:
+        assert gcs.recv_match(type="ATTITUDE", blocking=True, timeout=60.0) is not None
+        gcs.close()  # gone, 1 to 2 s of simulated time into the flight
+        code, out, err = finish(vehicle)
+    finally:
+        vehicle.kill()
+    assert code == 0, err
+    line = next(x for x in out.splitlines() if x.startswith("flight ended"))
+    wall_s = float(line.split(" s wall")[0].rsplit("; ", 1)[1])
+    assert wall_s < 30.0 / 10.0 + 2.0, line  # 3 s paced; no waiting on a dead peer
+    assert "EOF on TCP socket" not in out and "Attempting reconnect" not in out
 
 
 @pytest.mark.parametrize("args, words", [
     (["--mavlink", "udpout:127.0.0.1:1", "--speedup", "0"], "--speedup"),
     (["--mavlink", "udpout:127.0.0.1:1", "--scenario", "moon"], "moon"),
+    (["--mavlink", "udpout:127.0.0.1:1", "--missions", "-1"], "--missions"),
     (["--scenario", "urban"], "--mavlink"),
 ])
 def test_bad_input_exits_2(args, words):
@@ -282,29 +371,112 @@ def test_bad_input_exits_2(args, words):
     assert "Traceback" not in out.stderr
 
 
+# ---------------------------------------------------------------- MAVProxy
+
+
+class MAVProxy:
+    """Headless MAVProxy (no map, no console) driven through its command line."""
+
+    def __init__(self, port: int, folder: Path) -> None:
+        self.process = subprocess.Popen(
+            ["mavproxy.py", f"--master=udpout:127.0.0.1:{port}", f"--state-basedir={folder}"],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+            text=True, cwd=folder)
+        self.lines: list[str] = []
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        for line in self.process.stdout:
+            self.lines.append(line.rstrip("\n"))
+
+    def command(self, text: str) -> None:
+        self.process.stdin.write(text + "\n")
+        self.process.stdin.flush()
+
+    def wait_for(self, words: str, seconds: float = 30.0) -> str:
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            for line in list(self.lines):
+                if words in line:
+                    return line
+            time.sleep(0.05)
+        raise AssertionError(f"MAVProxy never printed {words!r}:\n" + "\n".join(self.lines[-40:]))
+
+    def close(self) -> str:
+        if self.process.poll() is None:
+            try:
+                self.process.stdin.close()  # the end of its input ends MAVProxy
+                self.process.wait(timeout=10)
+            except (OSError, subprocess.TimeoutExpired):
+                self.process.kill()
+        self._reader.join(timeout=5)
+        return "\n".join(self.lines)
+
+
+def wpl_file(path: Path) -> Path:
+    """A ``QGC WPL 110`` file as ArduPilot and MAVProxy write it: line 0 home at altitude 0
+    (absolute frame), then four waypoints at 100 m relative."""
+    lines = ["QGC WPL 110",
+             f"0\t1\t0\t16\t0\t0\t0\t0\t{HOME[0]:.8f}\t{HOME[1]:.8f}\t0.000000\t1"]
+    for seq, (north, east, alt) in enumerate(SQUARE, start=1):
+        lines.append(f"{seq}\t0\t3\t16\t0\t0\t0\t0\t{HOME[0] + north * NORTH:.8f}\t"
+                     f"{HOME[1] + east * EAST:.8f}\t{alt:.6f}\t1")
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
 @pytest.mark.skipif(shutil.which("mavproxy.py") is None,
                     reason="MAVProxy is not installed (pip install MAVProxy)")
-def test_mavproxy_sees_the_vehicle_and_lists_its_waypoints(short_mission, tmp_path):
-    # the vehicle listens (udpin) and MAVProxy connects to it: MAVProxy runs --cmd before
-    # it has heard anything, so its "wp list" reaches the vehicle only on a link it opens
+def test_mavproxy_loads_a_wpl_file_changes_a_parameter_and_flies_rtl(tmp_path):
+    wpl = wpl_file(tmp_path / "square.txt")
     port = free_udp_port()
-    vehicle = start_vehicle(f"udpin:127.0.0.1:{port}", "--scenario", str(short_mission),
-                            "--speedup", "2", "--max-sim-time", "16")
-    time.sleep(2.0)
-    mavproxy = subprocess.Popen(
-        ["mavproxy.py", f"--master=udpout:127.0.0.1:{port}", "--non-interactive",
-         "--cmd=wp list", f"--state-basedir={tmp_path}"],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=tmp_path)
+    # the vehicle listens and MAVProxy connects to it
+    vehicle = start_vehicle(f"udpin:127.0.0.1:{port}", "--speedup", "8", "--missions", "1",
+                            "--wait-timeout", "60", "--max-sim-time", "90")
+    mavproxy = MAVProxy(port, tmp_path)
     try:
-        code, _, err = finish(vehicle)
+        mavproxy.wait_for("Detected vehicle 1:1", 60.0)
+        mavproxy.wait_for("Received 7 parameters")
+        mavproxy.command(f"wp load {wpl}")
+        mavproxy.wait_for("Got MISSION_ACK: TYPE_MISSION: ACCEPTED")
+        mavproxy.wait_for("ARMED")
+        mavproxy.command("param set AIRSPD_CRUISE 15.5")
+        for _ in range(20):  # "param show" prints what MAVProxy has heard back so far
+            mavproxy.command("param show AIRSPD_CRUISE")
+            try:
+                mavproxy.wait_for("AIRSPD_CRUISE    15.5", 0.5)
+                break
+            except AssertionError:
+                continue
+        mavproxy.command("wp list")
+        mavproxy.wait_for("Saved 5 waypoints")
+        mavproxy.wait_for("waypoint 3", 30.0)  # past the first corner
+        mavproxy.command("mode RTL")
+        mavproxy.wait_for("Mode RTL")
+        code, out, err = finish(vehicle, timeout=60.0)
     finally:
         vehicle.kill()
-        mavproxy.terminate()
-        text, _ = mavproxy.communicate(timeout=20)
+        text = mavproxy.close()
+    (tmp_path / "mavproxy.txt").write_text(text)  # what a pilot would have read
     assert code == 0, err
-    assert "Detected vehicle 1:1" in text
-    assert "Requesting 3 waypoints" in text and "Saved 3 waypoints" in text, text[-2000:]
-    planned = load_mission(short_mission)
-    for w in planned.waypoints:  # MAVProxy prints each item: command frame lat lon alt ...
-        lat, lon = round(w.lat_deg * 1e7) / 1e7, round(w.lon_deg * 1e7) / 1e7
-        assert f"16 6 {lat:.10f} {lon:.10f} {w.altitude_m:.6f}" in text
+    assert "Mode AUTO" in text
+    assert "fence breach" not in text and "Failed to set" not in text, text
+    assert f"Loaded 5 waypoints from {wpl}" in text
+    # the list MAVProxy read back: home, then the four waypoints at 100 m above it
+    assert f"16 0 {HOME[0]:.10f} {HOME[1]:.10f} 0.000000" in text
+    assert text.count(" 100.000000 p1=") == 4
+    assert "flight ended (time limit 90 s)" in out
+    # the telemetry log MAVProxy wrote: the airspeed changed, RTL went home
+    log = mavutil.mavlink_connection(str(tmp_path / "mav.tlog"))
+    airspeed, distance, mode = [], [], None
+    while (message := log.recv_match(type=["VFR_HUD", "GLOBAL_POSITION_INT", "HEARTBEAT"])):
+        if message.get_type() == "HEARTBEAT":
+            if message.get_srcSystem() == 1:
+                mode = message.custom_mode
+        elif message.get_type() == "VFR_HUD":
+            airspeed.append(message.airspeed)
+        elif mode == 11:
+            distance.append(math.hypot(*local(message.lat, message.lon)))
+    assert max(airspeed) > 15.0 and min(airspeed) < 14.0  # 13.5 at the start, then 15.5
+    assert distance and min(distance) < 100.0, distance[-5:]
