@@ -47,6 +47,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--missions", type=int, default=None,
                         help="exit after this many flights ended normally (default: 1 with "
                              "--scenario, 0 = keep serving without)")
+    parser.add_argument("--no-home-item", action="store_true",
+                        help="missions without home as item 0 (MAVLink's default, what "
+                             "QGroundControl sends a generic vehicle); default: item 0 is "
+                             "home, as ArduPilot, MAVProxy and Mission Planner have it")
     parser.add_argument("--wait-timeout", type=positive_float, default=600.0,
                         help="seconds to wait for each mission upload before exiting (600)")
     # tests only: the first flight's plant departs (its autopilot replaced by a fixed command)
@@ -83,6 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     options = VehicleOptions(controller=args.controller, speedup=speedup, seed=args.seed,
                              wind_mps=args.wind, wind_to_deg=wind_to_deg,
                              max_sim_time_s=args.max_sim_time or DEFAULT_FLIGHT_LIMIT_S,
+                             home_item=not args.no_home_item,
                              inject_divergence=args.inject_divergence)
     try:
         vehicle = Vehicle(args.mavlink, options)

@@ -16,10 +16,11 @@ command                             what the vehicle does
 ``NAV_RETURN_TO_LAUNCH`` (20)       RTL
 ``NAV_LOITER_UNLIM`` (17)           LOITER here, or at param5/6 (lat, lon) if given;
                                     param3 the radius (negative: counter-clockwise)
-``MISSION_START`` (300)             AUTO, from item param1 if it is not 0
+``MISSION_START`` (300)             AUTO, from item param1 if it is not 0 (else from where
+                                    the mission was left)
 ``DO_PAUSE_CONTINUE`` (193)         param1 0: LOITER here; 1: AUTO
-``DO_SET_MISSION_CURRENT`` (224)    jump to item param1 (0 is home: item 1); flown now in
-                                    AUTO, where AUTO resumes otherwise
+``DO_SET_MISSION_CURRENT`` (224)    jump to item param1 (home, item 0, means item 1); flown
+                                    now in AUTO, where AUTO resumes otherwise
 ``DO_CHANGE_SPEED`` (178)           param1 0 (airspeed): param2 becomes ``AIRSPD_CRUISE``
 ``DO_REPOSITION`` (192)             GUIDED: fly to x, y (at z, or the present altitude if
                                     NaN) and circle it, radius param3 (0: ``WP_LOITER_RAD``,
@@ -160,18 +161,20 @@ def set_mode(link, base: int, custom: int) -> tuple[int, str]:
 
 
 def set_current(link, seq: int) -> tuple[int, str]:
-    """Jump to mission item ``seq`` (item 0 is home: item 1): (result, text)."""
+    """Jump to mission item ``seq`` (home, item 0 in ArduPilot's convention, is taken as the
+    first waypoint): (result, text)."""
     try:
         navigator = _navigator(link)
-        count = len(link.mission.waypoints)
-        if not 0 <= seq <= count:
-            raise _Refused(DENIED, f"item {seq}: the mission has items 1..{count}")
-        seq = max(seq, 1)
-        navigator.set_target(seq - 1)
+        first, count = link.first_seq, len(link.mission.waypoints)
+        if not 0 <= seq < count + first:
+            raise _Refused(DENIED, f"item {seq}: the mission's waypoints are items "
+                           f"{first}..{count + first - 1}")
+        seq = max(seq, first)
+        navigator.set_target(seq - first)
     except _Refused as refused:
         return refused.result, refused.reason
-    link.send_mission_current(seq - 1)
-    return ACCEPTED, f"flying to waypoint {seq}"
+    link.send_mission_current(seq - first)
+    return ACCEPTED, f"flying to item {seq}"
 
 
 def _reposition(link, lat: float, lon: float, z: float, frame: int, radius_param: float,
@@ -268,15 +271,16 @@ def execute(link, message) -> tuple[int, str]:
             return ACCEPTED, _enter(link, FlightMode.LOITER)
         if command == mavlink.MAV_CMD_MISSION_START:
             navigator = _navigator(link)
-            count = len(link.mission.waypoints)
+            offset, count = link.first_seq, len(link.mission.waypoints)
             first, last = int(a["p1"]), int(a["p2"])
-            if last not in (0, count) or not 0 <= first <= count:
+            final = count + offset - 1
+            if last not in (0, final) or not 0 <= first <= final:
                 raise _Refused(DENIED, f"items {first}..{last}: the mission flies from an "
-                               f"item in 1..{count} to its end")
-            if first >= 1:
-                navigator.set_target(first - 1)
+                               f"item in {offset}..{final} to its end")
+            if first >= max(offset, 1):  # 0: where it was going
+                navigator.set_target(first - offset)
             text = _enter(link, FlightMode.AUTO)
-            return ACCEPTED, text or (f"flying to waypoint {first}" if first >= 1 else "")
+            return ACCEPTED, text or (f"flying to item {first}" if first >= 1 else "")
         if command == mavlink.MAV_CMD_DO_PAUSE_CONTINUE:
             if a["p1"] == 0.0:
                 return ACCEPTED, _enter(link, FlightMode.LOITER)

@@ -106,6 +106,9 @@ class VehicleLink:
         MAVLink system id (1; a campaign's run ``i`` is ``i + 1``).
     base_settings : GuidanceSettings, optional
         The guidance settings the parameters change (the defaults).
+    home_item : bool, optional
+        Missions carry home as item 0 (ArduPilot's convention, the default); False: they do
+        not (MAVLink's default, QGroundControl's for a generic vehicle).
 
     Attributes
     ----------
@@ -126,12 +129,15 @@ class VehicleLink:
     """
 
     def __init__(self, url: str, mission=None, parameters: ParameterTable | None = None, *,
-                 system_id: int = SYSTEM_ID, base_settings: GuidanceSettings | None = None
-                 ) -> None:
+                 system_id: int = SYSTEM_ID, base_settings: GuidanceSettings | None = None,
+                 home_item: bool = True) -> None:
         if not 1 <= system_id <= 250:
             raise ValueError(f"system id {system_id} outside 1..250")
         self.url = url
         self.system_id = system_id
+        self.home_item = bool(home_item)
+        #: the item number of the mission's first waypoint (1 after home, or 0)
+        self.first_seq = int(self.home_item)
         self.connection = _open(url, system_id)
         self.mav = self.connection.mav
         self.mission = mission
@@ -159,6 +165,7 @@ class VehicleLink:
         self._next_idle_beat = 0.0
         self._text_id = 0
         self._mission_done = False
+        self._last_refusal = ("", 0.0)
 
     # --- state ---------------------------------------------------------------------------
     @property
@@ -222,8 +229,14 @@ class VehicleLink:
             self._send(self.mav.statustext_send, severity, chunk, self._text_id, seq)
 
     def refuse(self, text: str) -> None:
-        """Tell the pilot why something was refused."""
+        """Tell the pilot why something was refused (once: ground stations retry a refused
+        request, MAVProxy three times, and the same reason within a second is not sent
+        again)."""
         self.refused += 1
+        now = time.monotonic()
+        if text == self._last_refusal[0] and now - self._last_refusal[1] < 1.0:
+            return
+        self._last_refusal = (text, now)
         self.statustext(mavlink.MAV_SEVERITY_WARNING, text)
 
     def heartbeat(self) -> None:
@@ -272,18 +285,19 @@ class VehicleLink:
 
     def item_reached(self, waypoint: int, last: bool) -> None:
         """Waypoint ``waypoint`` (guidance index) was reached; ``last`` ends the mission."""
-        self._send(self.mav.mission_item_reached_send, waypoint + 1)
+        self._send(self.mav.mission_item_reached_send, waypoint + self.first_seq)
         if last:
             self._mission_done = True
             self.statustext(mavlink.MAV_SEVERITY_INFO,
-                            f"mission complete: waypoint {waypoint + 1} reached")
+                            f"mission complete: item {waypoint + self.first_seq} reached")
 
     def _boot_ms(self) -> int:
         return int(round(self.boot_time_s() * 1000.0))
 
     def send_mission_current(self, waypoint: int) -> None:
-        """MISSION_CURRENT: item ``waypoint + 1``, the item count, the mission's state."""
-        total = missions.item_count(self.mission) if self.mission is not None else 0
+        """MISSION_CURRENT: the item of ``waypoint``, the item count, the mission's state."""
+        total = (missions.item_count(self.mission, self.home_item)
+                 if self.mission is not None else 0)
         if self.mission is None:
             state = mavlink.MISSION_STATE_NO_MISSION
         elif not self.flying:
@@ -295,7 +309,8 @@ class VehicleLink:
         else:
             state = mavlink.MISSION_STATE_PAUSED
         in_mission = 1 if self.mode is FlightMode.AUTO else 2
-        self._send(self.mav.mission_current_send, int(waypoint) + 1, total, state, in_mission)
+        self._send(self.mav.mission_current_send, int(waypoint) + self.first_seq, total, state,
+                   in_mission)
 
     def send_home(self) -> None:
         """HOME_POSITION of the mission (nothing without one)."""
@@ -421,7 +436,7 @@ class VehicleLink:
         mission_type = getattr(message, "mission_type", mavlink.MAV_MISSION_TYPE_MISSION)
         count = 0
         if mission_type == mavlink.MAV_MISSION_TYPE_MISSION and self.mission is not None:
-            count = missions.item_count(self.mission)
+            count = missions.item_count(self.mission, self.home_item)
         self._send(self.mav.mission_count_send, *self._peer(message), count, mission_type)
 
     def _on_request_item(self, message) -> None:
@@ -429,12 +444,13 @@ class VehicleLink:
         try:
             if mission_type != mavlink.MAV_MISSION_TYPE_MISSION or self.mission is None:
                 raise IndexError(message.seq)
-            frame, command, lat, lon, alt = missions.download_item(self.mission, message.seq)
+            frame, command, lat, lon, alt = missions.download_item(self.mission, message.seq,
+                                                                   self.home_item)
         except IndexError:
             self._send(self.mav.mission_ack_send, *self._peer(message),
                        mavlink.MAV_MISSION_INVALID_SEQUENCE, mission_type)
             return
-        current = int(message.seq == max(self._current_seq, 0) + 1)
+        current = int(message.seq == max(self._current_seq, 0) + self.first_seq)
         if message.get_type() == "MISSION_REQUEST":  # the older float message
             if frame == mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT:
                 frame = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT
@@ -472,7 +488,7 @@ class VehicleLink:
                 mavlink.MAV_MISSION_DENIED, None, reason))
             return
         try:
-            missions.check_count(message.count)
+            missions.check_count(message.count, self.home_item)
         except missions.MissionRejected as error:
             self._reject_upload(peer, error)
             return
@@ -515,7 +531,8 @@ class VehicleLink:
         items = [upload["items"][i] for i in range(upload["count"])]
         try:
             settings = self.flight_settings()
-            mission = missions.validate_upload(items, settings, self.check_start)
+            mission = missions.validate_upload(items, settings, self.check_start,
+                                               self.home_item)
         except missions.MissionRejected as error:
             self._reject_upload(upload["peer"], error)
             return

@@ -7,6 +7,11 @@ Planner write (``QGC WPL 110``, line 0 home) and what they upload; ``MISSION_CUR
 ``MISSION_ITEM_REACHED`` and ``MISSION_SET_CURRENT`` number the waypoints the same way
 (waypoint ``i`` of the guidance is item ``i + 1``).
 
+QGroundControl talks to a ``MAV_AUTOPILOT_GENERIC`` vehicle in the MAVLink default instead:
+no home item, item 0 is the first waypoint. A vehicle started with ``home_item=False``
+(``campaigns.fly --no-home-item``) speaks that: uploads and downloads without home, home
+placed under the first waypoint at 0 m above mean sea level, waypoint ``i`` is item ``i``.
+
 An upload is checked whole before it is acknowledged (:func:`validate_upload`):
 
 1. each item as a mission file's item is (:func:`guidance.mission_files.mission_from_items`):
@@ -33,7 +38,8 @@ from campaigns.telemetry.mavlink import mavlink
 from guidance.mission_files import MissionFileError, mission_from_items
 from guidance.settings import LEG_TOLERANCE_M
 
-__all__ = ["MAX_ITEMS", "MissionRejected", "download_item", "item_count", "validate_upload"]
+__all__ = ["MAX_ITEMS", "MissionRejected", "check_count", "download_item", "item_count",
+           "validate_upload"]
 
 #: Most items an upload may have (home included).
 MAX_ITEMS = 1000
@@ -58,17 +64,20 @@ class MissionRejected(ValueError):
         super().__init__(f"{where}: {reason}")
 
 
-def check_count(count: int) -> None:
+def check_count(count: int, home_item: bool = True) -> None:
     """Raise MissionRejected if an upload of ``count`` items cannot be a mission."""
     if count > MAX_ITEMS:
         raise MissionRejected(mavlink.MAV_MISSION_NO_SPACE, None,
                               f"{count} items, at most {MAX_ITEMS}")
-    if count < 3:
+    if home_item and count < 3:
         raise MissionRejected(mavlink.MAV_MISSION_INVALID, None,
                               f"{count} items: home (item 0) and at least two waypoints")
+    if count < 2:
+        raise MissionRejected(mavlink.MAV_MISSION_INVALID, None,
+                              f"{count} items: a mission needs at least two waypoints")
 
 
-def validate_upload(items: list[dict], settings, check_start=None):
+def validate_upload(items: list[dict], settings, check_start=None, home_item: bool = True):
     """The :class:`guidance.mission_files.Mission` of uploaded items (module docstring).
 
     Parameters
@@ -80,22 +89,27 @@ def validate_upload(items: list[dict], settings, check_start=None):
     check_start : callable, optional
         Called with the mission; raises ValueError if the flight cannot start with it
         (the plant's trim at the first waypoint).
+    home_item : bool, optional
+        Item 0 is home (ArduPilot); False: every item is part of the mission (MAVLink's
+        default), home is under the first.
 
     Raises
     ------
     MissionRejected
     """
-    check_count(len(items))
+    check_count(len(items), home_item)
     home = items[0]
-    if home["command"] != mavlink.MAV_CMD_NAV_WAYPOINT:
+    if home_item and home["command"] != mavlink.MAV_CMD_NAV_WAYPOINT:
         raise MissionRejected(mavlink.MAV_MISSION_UNSUPPORTED, 0,
                               f"home (item 0) must be a NAV_WAYPOINT, got command "
                               f"{home['command']}")
+    first = 1 if home_item else 0
     try:
         mission = mission_from_items(
-            (home["x"] / 1e7, home["y"] / 1e7, home["z"]),
-            [(i["command"], i["frame"], i["x"] / 1e7, i["y"] / 1e7, i["z"]) for i in items[1:]],
-            source="uploaded mission", min_leg_m=0.0)
+            (home["x"] / 1e7, home["y"] / 1e7, home["z"] if home_item else 0.0),
+            [(i["command"], i["frame"], i["x"] / 1e7, i["y"] / 1e7, i["z"])
+             for i in items[first:]],
+            source="uploaded mission", first_seq=first, min_leg_m=0.0)
     except MissionFileError as error:
         match = _ITEM.match(error.item)
         seq = int(match.group(1)) if match else (0 if error.item == "home" else None)
@@ -122,25 +136,28 @@ def validate_upload(items: list[dict], settings, check_start=None):
         try:
             check_start(mission)
         except ValueError as error:
-            raise MissionRejected(mavlink.MAV_MISSION_INVALID, 1,
+            raise MissionRejected(mavlink.MAV_MISSION_INVALID, first,
                                   f"cannot start there: {error}") from None
     return mission
 
 
-def item_count(mission) -> int:
-    """Items of a mission's download: home and its waypoints."""
-    return len(mission.waypoints) + 1
+def item_count(mission, home_item: bool = True) -> int:
+    """Items of a mission's download: home (if ``home_item``) and its waypoints."""
+    return len(mission.waypoints) + int(home_item)
 
 
-def download_item(mission, seq: int) -> tuple[int, int, float, float, float]:
+def download_item(mission, seq: int, home_item: bool = True
+                  ) -> tuple[int, int, float, float, float]:
     """``(frame, command, lat_deg, lon_deg, altitude_m)`` of item ``seq`` (0 home in
-    ``MAV_FRAME_GLOBAL`` at its altitude above mean sea level, then the waypoints in
-    ``MAV_FRAME_GLOBAL_RELATIVE_ALT_INT`` above home). IndexError out of range."""
-    if seq == 0:
+    ``MAV_FRAME_GLOBAL`` at its altitude above mean sea level if ``home_item``, then the
+    waypoints in ``MAV_FRAME_GLOBAL_RELATIVE_ALT_INT`` above home). IndexError out of
+    range."""
+    if seq == 0 and home_item:
         return (mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_CMD_NAV_WAYPOINT, mission.home_lat_deg,
                 mission.home_lon_deg, mission.home_altitude_m)
-    if not 0 < seq <= len(mission.waypoints):
+    index = seq - int(home_item)
+    if not 0 <= index < len(mission.waypoints):
         raise IndexError(seq)
-    waypoint = mission.waypoints[seq - 1]
+    waypoint = mission.waypoints[index]
     return (mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mavlink.MAV_CMD_NAV_WAYPOINT,
             waypoint.lat_deg, waypoint.lon_deg, waypoint.altitude_m)

@@ -13,7 +13,7 @@ name               setting                  unit   range           what it does
 ``WP_LOITER_RAD``  loiter radius            m      30 .. 1000      circles of RTL, LOITER, GUIDED
 ``AIRSPD_CRUISE``  airspeed_mps             m/s    9 .. 18         airspeed reference
 ``NAV_MAX_CTE``    max_acceptable_cte_m     m      0 .. 50         no-correction zone half-width
-``NAV_TURN_RATE``  turn_rate_limit_dps      deg/s  2 .. 40         turn rate of the heading reference
+``NAV_TURN_RATE``  turn_rate_limit_dps      deg/s  2 .. 40         heading reference turn rate
 ``ROLL_LIMIT_DEG`` bank_limit_deg           deg    10 .. 45        bank reference limit
 ``NAV_ROLL_RATE``  bank_rate_limit_dps      deg/s  2 .. 60         bank reference rate limit
 =================  =======================  =====  ==============  =========================

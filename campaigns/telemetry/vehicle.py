@@ -45,6 +45,9 @@ class VehicleOptions:
         Steady wind, m/s, toward ``wind_to_deg`` (degrees clockwise from north).
     max_sim_time_s : float
         Time limit of a flight, s.
+    home_item : bool
+        Missions carry home as item 0 (ArduPilot's convention: MAVProxy, Mission Planner);
+        False: MAVLink's default, without it (QGroundControl with a generic vehicle).
     inject_divergence : bool
         Tests only: the first flight's autopilot is replaced by a fixed command, so the
         plant departs and the flight fails.
@@ -56,6 +59,7 @@ class VehicleOptions:
     wind_mps: float = 0.0
     wind_to_deg: float = 0.0
     max_sim_time_s: float = DEFAULT_FLIGHT_LIMIT_S
+    home_item: bool = True
     inject_divergence: bool = False
 
 
@@ -88,7 +92,8 @@ class Vehicle:
         self.options = options
         base = guidance_settings_for(NOMINAL_AIRSPEED_MPS)
         parameters = ParameterTable.from_settings(base, DEFAULT_LOITER_RADIUS_M)
-        self.link = VehicleLink(url, None, parameters, base_settings=base)
+        self.link = VehicleLink(url, None, parameters, base_settings=base,
+                                home_item=options.home_item)
         self.link.check_start = self._check_start
         self.flights = 0
         self._divergence_pending = options.inject_divergence

@@ -302,19 +302,24 @@ def test_a_ground_station_flies_the_vehicle():
 
 
 def test_a_failed_flight_does_not_end_the_vehicle():
+    """The first flight's plant departs (injected); the vehicle says so and flies the next
+    mission. (Missions without a home item here: the MAVLink default, --no-home-item.)"""
     port = free_udp_port()
     gcs = GroundStation(port)
     vehicle = start_vehicle(f"udpout:127.0.0.1:{port}", "--speedup", "20", "--missions", "1",
                             "--wait-timeout", "60", "--max-sim-time", "6",
-                            "--inject-divergence")
+                            "--inject-divergence", "--no-home-item")
     try:
         gcs.wait("HEARTBEAT", 60.0)
-        assert gcs.upload(mission_items(SQUARE)).type == mavlink.MAV_MISSION_ACCEPTED
+        items = mission_items(SQUARE)[1:]
+        assert gcs.upload(items).type == mavlink.MAV_MISSION_ACCEPTED
         failed = gcs.wait("STATUSTEXT", 60.0, where=lambda m: "flight failed" in m.text)
         assert failed.severity == mavlink.MAV_SEVERITY_ERROR
         gcs.wait("HEARTBEAT", 10.0, where=lambda m: m.system_status == mavlink.MAV_STATE_STANDBY)
         assert vehicle.poll() is None  # still there, waiting for a mission
-        assert gcs.upload(mission_items(SQUARE)).type == mavlink.MAV_MISSION_ACCEPTED
+        assert gcs.upload(items).type == mavlink.MAV_MISSION_ACCEPTED
+        gcs.send("mission_request_list", 1, 1, mavlink.MAV_MISSION_TYPE_MISSION)
+        assert gcs.wait("MISSION_COUNT", 10.0).count == 4  # the waypoints, no home
         code, out, err = finish(vehicle, gcs=gcs)
     finally:
         vehicle.kill()

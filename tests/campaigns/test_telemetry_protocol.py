@@ -14,7 +14,6 @@ from campaigns.telemetry import PARAMETERS, VehicleLink, url_for_run
 from campaigns.telemetry.mavlink import mavlink, mavutil
 from campaigns.telemetry.modes import CUSTOM_MODES, base_mode
 from guidance.heading_loop import HeadingLoop
-from guidance.mission_files import mission_from_local
 from guidance.settings import GuidanceSettings
 from guidance.waypoints import NavState, WaypointGuidance
 
@@ -123,8 +122,8 @@ def upload(pair, items):
         message = pair.expect(("MISSION_REQUEST_INT", "MISSION_ACK"), 3.0)
         if message.get_type() == "MISSION_ACK":
             return message
-        seq, frame, command, lat, lon, alt = items[message.seq]
-        pair.send("mission_item_int", 1, 1, seq, frame, command, 0, 1, 0, 0, 0, math.nan,
+        _, frame, command, lat, lon, alt = items[message.seq]
+        pair.send("mission_item_int", 1, 1, message.seq, frame, command, 0, 1, 0, 0, 0, math.nan,
                   round(lat * 1e7), round(lon * 1e7), alt, mavlink.MAV_MISSION_TYPE_MISSION)
 
 
@@ -493,3 +492,25 @@ def test_urls_of_a_campaigns_runs():
         url_for_run("udpin:0.0.0.0:65535", 1)
     with pytest.raises(ValueError, match="expected udpin:HOST:PORT"):
         url_for_run("udpin:nowhere", 1)
+
+
+def test_without_a_home_item_every_item_is_a_waypoint():
+    """MAVLink's default (QGroundControl and a generic vehicle): item 0 is the first
+    waypoint; home goes under it; downloads and MISSION_CURRENT number from 0."""
+    p = Pair(home_item=False)
+    try:
+        ack = upload(p, BASE[1:])
+        assert ack.type == mavlink.MAV_MISSION_ACCEPTED
+        mission = p.link.uploaded
+        assert len(mission.waypoints) == 3
+        assert (mission.home_lat_deg, mission.home_lon_deg) == pytest.approx(BASE[1][3:5])
+        assert mission.home_altitude_m == 0.0 and mission.waypoints[0].north_m == 0.0
+        p.send("mission_request_list", 1, 1, mavlink.MAV_MISSION_TYPE_MISSION)
+        assert p.expect("MISSION_COUNT").count == 3
+        p.send("mission_request_int", 1, 1, 0, mavlink.MAV_MISSION_TYPE_MISSION)
+        zero = p.expect("MISSION_ITEM_INT")
+        assert zero.frame == mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT and zero.z == 100.0
+        p.send("mission_count", 1, 1, 1, mavlink.MAV_MISSION_TYPE_MISSION)
+        assert p.expect("MISSION_ACK").type == mavlink.MAV_MISSION_INVALID
+    finally:
+        p.close()
