@@ -245,7 +245,8 @@ def _request(link, a: dict) -> str:
         if not 0 <= index <= len(CUSTOM_MODES):
             raise _Refused(DENIED, f"mode index {index}: 0 (all) or 1..{len(CUSTOM_MODES)}")
     elif wanted not in _REQUESTABLE:
-        raise _Refused(DENIED, f"message {wanted} is not sent on request")
+        # ground stations probe for optional messages as they connect: deny without a text
+        raise _Refused(DENIED, "")
     return ""
 
 

@@ -584,7 +584,7 @@ class VehicleLink:
             self.refuse(text)
 
     # parameters
-    def send_param(self, name: str, peer: tuple[int, int] | None = None) -> None:
+    def send_param(self, name: str) -> None:
         """PARAM_VALUE of ``name`` (value in use, index, count)."""
         table = self.parameters
         self._send(self.mav.param_value_send, name.encode("ascii"), float(table.values[name]),
@@ -652,7 +652,6 @@ class VehicleLink:
 
     def _on_set_mode(self, message) -> None:
         result, text = commands.set_mode(self, int(message.base_mode), int(message.custom_mode))
-        # (integers by the message's own fields: nothing to refuse as not a number)
         self._ack(message, mavlink.MAVLINK_MSG_ID_SET_MODE, result)
         self._report(result, text)
 
