@@ -65,6 +65,8 @@ _UPLOAD_RETRY_S = 1.0
 _UPLOAD_MAX_RETRIES = 5
 _HOME_EVERY_S = 5.0
 _STATUSTEXT_CHUNK = 50
+#: The same refusal is said once in this long, s.
+_REFUSAL_REPEAT_S = 5.0
 #: A MAVLink FTP NAK, error "unknown command" (the FTP payload's opcode 129, error 7).
 _FTP_NAK, _FTP_UNKNOWN_COMMAND = 129, 7
 
@@ -230,11 +232,11 @@ class VehicleLink:
 
     def refuse(self, text: str) -> None:
         """Tell the pilot why something was refused (once: ground stations retry a refused
-        request, MAVProxy three times, and the same reason within a second is not sent
-        again)."""
+        request, MAVProxy three times a second or more apart, and the same reason within
+        :data:`_REFUSAL_REPEAT_S` is not sent again)."""
         self.refused += 1
         now = time.monotonic()
-        if text == self._last_refusal[0] and now - self._last_refusal[1] < 1.0:
+        if text == self._last_refusal[0] and now - self._last_refusal[1] < _REFUSAL_REPEAT_S:
             return
         self._last_refusal = (text, now)
         self.statustext(mavlink.MAV_SEVERITY_WARNING, text)
@@ -626,6 +628,9 @@ class VehicleLink:
         try:
             settings = self.flight_settings(overrides)
             radius = table.loiter_radius_m(overrides)
+            if self.flying and self.mission is not None:
+                missions.check_legs(self.mission, settings.proximity_radius_m,
+                                    self.first_seq)
             if self.navigator is not None:
                 self.navigator.retune(settings, radius)
             elif self.flying:

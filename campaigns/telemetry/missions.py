@@ -38,8 +38,8 @@ from campaigns.telemetry.mavlink import mavlink
 from guidance.mission_files import MissionFileError, mission_from_items
 from guidance.settings import LEG_TOLERANCE_M
 
-__all__ = ["MAX_ITEMS", "MissionRejected", "check_count", "download_item", "item_count",
-           "validate_upload"]
+__all__ = ["MAX_ITEMS", "MissionRejected", "check_count", "check_legs", "download_item",
+           "item_count", "validate_upload"]
 
 #: Most items an upload may have (home included).
 MAX_ITEMS = 1000
@@ -139,6 +139,17 @@ def validate_upload(items: list[dict], settings, check_start=None, home_item: bo
             raise MissionRejected(mavlink.MAV_MISSION_INVALID, first,
                                   f"cannot start there: {error}") from None
     return mission
+
+
+def check_legs(mission, radius_m: float, first_seq: int = 1) -> None:
+    """Raise ValueError (one line, items numbered from ``first_seq``) if a leg of
+    ``mission`` is shorter than a proximity radius of ``radius_m``."""
+    waypoints = mission.waypoints
+    for index, (a, b) in enumerate(zip(waypoints[:-1], waypoints[1:])):
+        leg = math.hypot(b.north_m - a.north_m, b.east_m - a.east_m)
+        if leg < radius_m - LEG_TOLERANCE_M:
+            raise ValueError(f"WP_RADIUS {radius_m:g} m is longer than the {leg:.1f} m leg "
+                             f"from item {index + first_seq} to item {index + first_seq + 1}")
 
 
 def item_count(mission, home_item: bool = True) -> int:

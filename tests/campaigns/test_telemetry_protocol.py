@@ -14,6 +14,7 @@ from campaigns.telemetry import PARAMETERS, VehicleLink, url_for_run
 from campaigns.telemetry.mavlink import mavlink, mavutil
 from campaigns.telemetry.modes import CUSTOM_MODES, base_mode
 from guidance.heading_loop import HeadingLoop
+from guidance.mission_files import mission_from_local
 from guidance.settings import GuidanceSettings
 from guidance.waypoints import NavState, WaypointGuidance
 
@@ -512,5 +513,21 @@ def test_without_a_home_item_every_item_is_a_waypoint():
         assert zero.frame == mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT and zero.z == 100.0
         p.send("mission_count", 1, 1, 1, mavlink.MAV_MISSION_TYPE_MISSION)
         assert p.expect("MISSION_ACK").type == mavlink.MAV_MISSION_INVALID
+    finally:
+        p.close()
+
+
+def test_a_proximity_radius_longer_than_a_leg_is_refused_in_flight():
+    p, navigator = flying_pair()
+    try:
+        p.send("param_set", 1, 1, b"WP_RADIUS", 95.0, mavlink.MAV_PARAM_TYPE_REAL32)
+        assert p.expect("PARAM_VALUE").param_value == 95.0  # legs of 300 m: fine
+        short = mission_from_local(HOME, [(0.0, 0.0, 100.0), (0.0, 300.0, 100.0),
+                                          (40.0, 300.0, 100.0)])
+        p.link.mission = short
+        p.send("param_set", 1, 1, b"WP_RADIUS", 60.0, mavlink.MAV_PARAM_TYPE_REAL32)
+        assert p.expect("PARAM_VALUE").param_value == 95.0
+        assert "WP_RADIUS 60 m is longer than the 40.0 m leg from item 2 to item 3" in \
+            p.text_with("WP_RADIUS not set")
     finally:
         p.close()
