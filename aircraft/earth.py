@@ -1,51 +1,164 @@
-"""WGS-84 local tangent plane about an origin: geodetic latitude/longitude <-> north/east.
+"""WGS-84 geodetic coordinates to and from a local north-east-down frame about home: the one
+local frame of the project, used by the plant (``Plant.state`` north/east) and by the missions
+(:mod:`guidance.mission_files`, which re-exports it as :mod:`guidance.geodesy`), so that the
+guidance compares positions taken in the same frame.
 
-.. math::
+The local frame is the tangent plane at the home point: geodetic -> ECEF (exact) -> rotated
+into north, east, down about home (exact). The only approximation is the use of a plane,
+and it shows in the way the guidance reads the frame, as flat ground:
 
-    N = (\\varphi - \\varphi_0)\\, R_M(\\varphi_0), \\qquad
-    E = (\\lambda - \\lambda_0)\\, R_N(\\varphi_0) \\cos\\varphi_0,
+* horizontal: the plane's ``hypot(north, east)`` is ``R sin(s / R)`` for a point at
+  geodesic distance ``s``, shorter by ``s**3 / (6 R**2)``: 0.03 mm at 2 km, 4 mm at 10 km,
+  3 cm at 20 km (``R`` about 6,371 km; distances measured at home's height, which are
+  longer than on the ellipsoid by the factor ``1 + h / R``, 16 ppm at 100 m). The bearing
+  is exact to well under 1e-6 rad;
+* vertical: a point at the home's ellipsoidal height lies ``s**2 / (2 R)`` below the
+  plane, 0.31 m at 2 km. The guidance does not use ``down`` for altitude: a waypoint's
+  altitude above home is the difference of heights (or the file's relative altitude).
 
-    R_M = \\frac{a (1 - e^2)}{(1 - e^2 \\sin^2\\varphi_0)^{3/2}}, \\qquad
-    R_N = \\frac{a}{\\sqrt{1 - e^2 \\sin^2\\varphi_0}} .
-
-The flat-earth error grows with the square of the distance: below 1 m at 3 km from
-the origin for these latitudes, well below GPS error, across the missions flown here.
+:mod:`tests.guidance.test_geodesy` checks the horizontal figure against Vincenty's inverse
+solution on the ellipsoid, an independent closed form.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 
-__all__ = ["WGS84_A_M", "WGS84_E2", "LocalTangentPlane"]
+__all__ = ["WGS84_A_M", "WGS84_F", "LocalFrame", "ecef_to_geodetic", "geodetic_to_ecef"]
 
+#: WGS-84 semi-major axis, m.
 WGS84_A_M = 6378137.0
+#: WGS-84 flattening.
 WGS84_F = 1.0 / 298.257223563
-WGS84_E2 = WGS84_F * (2.0 - WGS84_F)
+_E2 = WGS84_F * (2.0 - WGS84_F)  # first eccentricity squared
+_B_M = WGS84_A_M * (1.0 - WGS84_F)  # semi-minor axis
+_EP2 = _E2 / (1.0 - _E2)  # second eccentricity squared
 
 
-class LocalTangentPlane:
-    """North/east [m] about ``(origin_lat_deg, origin_lon_deg)``, and back."""
+def geodetic_to_ecef(lat_deg: float, lon_deg: float, height_m: float) -> tuple[float, float, float]:
+    """Earth-centred, Earth-fixed coordinates of a geodetic point.
 
-    __slots__ = ("origin_lat_deg", "origin_lon_deg", "_m_per_deg_north", "_m_per_deg_east")
+    ``x = (N + h) cos(lat) cos(lon)``, ``y = (N + h) cos(lat) sin(lon)``,
+    ``z = (N (1 - e^2) + h) sin(lat)``, with ``N = a / sqrt(1 - e^2 sin^2(lat))``.
 
-    def __init__(self, origin_lat_deg: float, origin_lon_deg: float) -> None:
-        if not (-90.0 < origin_lat_deg < 90.0) or not (-180.0 <= origin_lon_deg <= 180.0):
-            raise ValueError(f"origin out of range: {origin_lat_deg}, {origin_lon_deg}")
-        self.origin_lat_deg = origin_lat_deg
-        self.origin_lon_deg = origin_lon_deg
-        lat0 = math.radians(origin_lat_deg)
-        w = 1.0 - WGS84_E2 * math.sin(lat0) ** 2
-        meridian_m = WGS84_A_M * (1.0 - WGS84_E2) / w**1.5
-        prime_vertical_m = WGS84_A_M / math.sqrt(w)
-        self._m_per_deg_north = math.radians(1.0) * meridian_m
-        self._m_per_deg_east = math.radians(1.0) * prime_vertical_m * math.cos(lat0)
+    Parameters
+    ----------
+    lat_deg, lon_deg : float
+        Geodetic latitude and longitude, deg.
+    height_m : float
+        Height above the WGS-84 ellipsoid, m.
 
-    def to_local(self, lat_deg: float, lon_deg: float) -> tuple[float, float]:
-        """(north_m, east_m) of a geodetic point."""
-        return ((lat_deg - self.origin_lat_deg) * self._m_per_deg_north,
-                (lon_deg - self.origin_lon_deg) * self._m_per_deg_east)
+    Returns
+    -------
+    tuple of float
+        ``(x, y, z)``, m.
+    """
+    lat, lon = math.radians(lat_deg), math.radians(lon_deg)
+    sin_lat, cos_lat = math.sin(lat), math.cos(lat)
+    n = WGS84_A_M / math.sqrt(1.0 - _E2 * sin_lat * sin_lat)
+    return ((n + height_m) * cos_lat * math.cos(lon),
+            (n + height_m) * cos_lat * math.sin(lon),
+            (n * (1.0 - _E2) + height_m) * sin_lat)
 
-    def to_geodetic(self, north_m: float, east_m: float) -> tuple[float, float]:
-        """(lat_deg, lon_deg) of a local point."""
-        return (self.origin_lat_deg + north_m / self._m_per_deg_north,
-                self.origin_lon_deg + east_m / self._m_per_deg_east)
+
+def ecef_to_geodetic(x: float, y: float, z: float) -> tuple[float, float, float]:
+    """Geodetic latitude, longitude (deg) and height (m) of an ECEF point.
+
+    Bowring's parametric-latitude start refined by Newton-free fixed-point steps; three
+    iterations reach 1e-12 rad near the surface (heights from -10 km to 100 km).
+    """
+    lon = math.atan2(y, x)
+    p = math.hypot(x, y)
+    # Bowring's initial guess through the parametric latitude
+    beta = math.atan2(z * WGS84_A_M, p * _B_M)
+    lat = math.atan2(z + _EP2 * _B_M * math.sin(beta) ** 3,
+                     p - _E2 * WGS84_A_M * math.cos(beta) ** 3)
+    for _ in range(3):
+        beta = math.atan2((1.0 - WGS84_F) * math.sin(lat), math.cos(lat))
+        lat = math.atan2(z + _EP2 * _B_M * math.sin(beta) ** 3,
+                         p - _E2 * WGS84_A_M * math.cos(beta) ** 3)
+    sin_lat = math.sin(lat)
+    n = WGS84_A_M / math.sqrt(1.0 - _E2 * sin_lat * sin_lat)
+    if abs(lat) < math.radians(80.0):
+        height = p / math.cos(lat) - n
+    else:  # near the poles p / cos(lat) loses precision
+        height = z / sin_lat - n * (1.0 - _E2)
+    return math.degrees(lat), math.degrees(lon), height
+
+
+@dataclass(frozen=True)
+class LocalFrame:
+    """North-east-down tangent-plane frame about a home point.
+
+    Parameters
+    ----------
+    lat_deg, lon_deg : float
+        Home's geodetic latitude and longitude, deg.
+    height_m : float
+        Home's height, m (ellipsoidal or above mean sea level: the frame only needs
+        differences of heights, so use the same datum for home and the points).
+    """
+
+    lat_deg: float
+    lon_deg: float
+    height_m: float = 0.0
+    _origin: tuple[float, float, float] = field(init=False, repr=False, compare=False)
+    _rotation: tuple[float, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        lat, lon = math.radians(self.lat_deg), math.radians(self.lon_deg)
+        sl, cl, so, co = math.sin(lat), math.cos(lat), math.sin(lon), math.cos(lon)
+        # rows: north, east, down unit vectors in ECEF
+        object.__setattr__(self, "_rotation", (-sl * co, -sl * so, cl,
+                                               -so, co, 0.0,
+                                               -cl * co, -cl * so, -sl))
+        object.__setattr__(self, "_origin",
+                           geodetic_to_ecef(self.lat_deg, self.lon_deg, self.height_m))
+
+    def to_ned(self, lat_deg: float, lon_deg: float,
+               height_m: float | None = None) -> tuple[float, float, float]:
+        """North, east and down of a geodetic point, m.
+
+        Parameters
+        ----------
+        lat_deg, lon_deg : float
+            The point, deg.
+        height_m : float, optional
+            Its height in the home's datum, m; home's height when omitted.
+        """
+        x, y, z = geodetic_to_ecef(lat_deg, lon_deg,
+                                   self.height_m if height_m is None else height_m)
+        x0, y0, z0 = self._origin
+        dx, dy, dz = x - x0, y - y0, z - z0
+        r = self._rotation
+        return (r[0] * dx + r[1] * dy + r[2] * dz,
+                r[3] * dx + r[4] * dy + r[5] * dz,
+                r[6] * dx + r[7] * dy + r[8] * dz)
+
+    def to_geodetic(self, north_m: float, east_m: float,
+                    down_m: float = 0.0) -> tuple[float, float, float]:
+        """Geodetic latitude, longitude (deg) and height (m) of a point of the frame."""
+        r = self._rotation
+        x0, y0, z0 = self._origin
+        # the rotation is orthonormal: its transpose is its inverse
+        x = x0 + r[0] * north_m + r[3] * east_m + r[6] * down_m
+        y = y0 + r[1] * north_m + r[4] * east_m + r[7] * down_m
+        z = z0 + r[2] * north_m + r[5] * east_m + r[8] * down_m
+        return ecef_to_geodetic(x, y, z)
+
+    def surface_point(self, north_m: float, east_m: float) -> tuple[float, float]:
+        """Latitude and longitude (deg) of the point at home's height whose tangent-plane
+        north and east are the given ones (the plane point dropped onto the surface)."""
+        r = self._rotation
+        x0, y0, z0 = self._origin
+        # start from the plane point, then move along the local vertical until the height
+        # equals home's: two fixed-point steps reach sub-micrometre horizontal agreement
+        down = 0.0
+        for _ in range(3):
+            x = x0 + r[0] * north_m + r[3] * east_m + r[6] * down
+            y = y0 + r[1] * north_m + r[4] * east_m + r[7] * down
+            z = z0 + r[2] * north_m + r[5] * east_m + r[8] * down
+            lat, lon, height = ecef_to_geodetic(x, y, z)
+            down += height - self.height_m
+        return lat, lon

@@ -24,7 +24,7 @@ import numpy as np
 
 from . import properties as P
 from .battery import Battery, BatteryParameters
-from .earth import LocalTangentPlane
+from .earth import LocalFrame
 from .model import PLANT_DT_S, ModelScales, load_fdm
 from .trim import TrimResult, level_state, set_rigid_body_state, settle_propeller, trim_wings_level
 from .wind import TURBULENCE_TYPES, WindSettings
@@ -63,7 +63,8 @@ class PlantSettings:
     """Initial condition, parameter scales, wind and battery of one flight.
 
     ``origin_*`` is the point that ``north_m`` / ``east_m`` are measured from (the
-    mission's home); NaN means the start point.
+    mission's home, with its height: the frame is :class:`aircraft.earth.LocalFrame`, the
+    missions' own); NaN latitude/longitude means the start point.
     """
 
     latitude_deg: float = 45.0
@@ -73,6 +74,7 @@ class PlantSettings:
     heading_deg: float = 0.0
     origin_latitude_deg: float = math.nan
     origin_longitude_deg: float = math.nan
+    origin_height_m: float = 0.0
     mass_scale: float = 1.0
     inertia_scale: float = 1.0
     wind: WindSettings = field(default_factory=WindSettings)
@@ -91,6 +93,8 @@ class PlantSettings:
             raise ValueError(f"airspeed_mps must be in (5, 40], got {self.airspeed_mps!r}")
         if not math.isfinite(self.heading_deg):
             raise ValueError("heading_deg must be finite")
+        if not math.isfinite(self.origin_height_m):
+            raise ValueError("origin_height_m must be finite")
         ModelScales(self.mass_scale, self.inertia_scale)  # validates the scales
 
 
@@ -198,11 +202,11 @@ class Plant:
         self.fdm = fdm = load_fdm(ModelScales(settings.mass_scale, settings.inertia_scale))
         self.trim_result: TrimResult = trim_wings_level(
             fdm, settings.airspeed_mps, settings.altitude_m, settings.battery)
-        self._plane = LocalTangentPlane(
+        self._frame = LocalFrame(
             settings.latitude_deg if math.isnan(settings.origin_latitude_deg)
             else settings.origin_latitude_deg,
             settings.longitude_deg if math.isnan(settings.origin_longitude_deg)
-            else settings.origin_longitude_deg)
+            else settings.origin_longitude_deg, settings.origin_height_m)
         self._start(settings)
         self.battery = Battery(settings.battery)
         self._limits = settings.limits
@@ -323,7 +327,7 @@ class Plant:
     def state(self) -> PlantState:
         fdm, m = self.fdm, P.M_PER_FT
         lat, lon = fdm[P.LAT_GEOD_DEG], fdm[P.LON_DEG]
-        north, east = self._plane.to_local(lat, lon)
+        north, east, _ = self._frame.to_ned(lat, lon)  # at home's height, as the missions
         psi = fdm[P.PSI_RAD]
         return PlantState(
             time_s=fdm[P.SIM_TIME_S],

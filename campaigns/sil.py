@@ -182,7 +182,7 @@ def plant_settings_for(settings: CampaignSettings, spec: RunSpec, mission):
         latitude_deg=wp0.lat_deg, longitude_deg=wp0.lon_deg, altitude_m=wp0.altitude_m,
         airspeed_mps=NOMINAL_AIRSPEED_MPS * spec.speed_scale, heading_deg=heading,
         origin_latitude_deg=mission.home_lat_deg, origin_longitude_deg=mission.home_lon_deg,
-        mass_scale=spec.mass_scale, inertia_scale=spec.inertia_scale,
+        origin_height_m=mission.home_altitude_m, mass_scale=spec.mass_scale, inertia_scale=spec.inertia_scale,
         wind=WindSettings(toward_deg=spec.wind_to_deg, intensity_mps=spec.wind_mps,
                           turbulence="milspec" if settings.turbulence_w20_mps > 0 else "none",
                           turbulence_wind_20ft_mps=settings.turbulence_w20_mps,
