@@ -23,8 +23,6 @@ from campaigns.montecarlo import draw_runs
 from campaigns.run import main
 from campaigns.settings import CampaignSettings
 
-pytest.importorskip("smpc_autopilot.autopilot",
-                    reason="the SIL loop needs the SMPC autopilot (issue 4)")
 
 REPO = Path(__file__).resolve().parents[2]
 RUNS = 3

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-pytest.importorskip("smpc_autopilot.lqmpc", reason="needs the LQMPC baseline (issue 4)")
+import smpc_autopilot.lqmpc  # noqa: E402,F401 - an import error fails, not skips
 
 from campaigns.compare_controllers import comparison_spec, main  # noqa: E402
 from campaigns.settings import CampaignSettings  # noqa: E402

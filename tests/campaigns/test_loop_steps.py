@@ -9,8 +9,7 @@ from campaigns.loop_steps import (KIND_CODES, KINDS, LOOPS, NO_AUTOPILOT, LoopSt
 
 def output(long_kind: str, lat_kind: str):
     """An autopilot output whose loops were served as named (the real record types)."""
-    autopilot = pytest.importorskip("smpc_autopilot.autopilot",
-                                    reason="the counter reads the autopilot's step records")
+    from smpc_autopilot import autopilot
 
     def record(kind):
         return autopilot.LoopStepRecord(status="SOLVED" if not kind else "INFEASIBLE",

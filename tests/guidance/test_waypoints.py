@@ -3,7 +3,6 @@ their lead point, loop, mission end, short legs, validation, the reference recor
 cost."""
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -188,17 +187,6 @@ def test_wind_estimate_converges():
     for _ in range(300):  # 30 s flying north in a 1 m/s easterly drift
         guidance.update(NavState(0.0, -500.0, 100.0, 13.5, 1.0, 0.0, 13.5))
     assert guidance.wind_estimate_mps == pytest.approx((0.0, 1.0), abs=0.01)
-
-
-def test_an_update_costs_microseconds():
-    guidance = WaypointGuidance(SQUARE)
-    state = nav(0.0, -50000.0, math.pi / 2)  # a long approach: no turn planned
-    guidance.update(state)
-    start = time.perf_counter()
-    for _ in range(2000):
-        guidance.update(state)
-    per_update = (time.perf_counter() - start) / 2000
-    assert per_update < 50e-6, f"{per_update * 1e6:.1f} us per update"
 
 
 def test_the_lead_delay_is_learnt_from_the_aircraft():

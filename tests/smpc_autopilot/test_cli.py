@@ -33,7 +33,6 @@ def test_q_not_positive_definite_from_toml(tmp_path):
 
 
 def test_json_record_and_cache_hit(tmp_path):
-    pytest.importorskip("aircraft.linear_models")
     args = ("--horizon", "3", "--samples", "300", "--cache-dir", str(tmp_path / "c"), "--json")
     r1 = run(*args, cwd=tmp_path)
     assert r1.returncode == 0, r1.stderr

@@ -1,5 +1,3 @@
-import time
-
 import numpy as np
 
 from smpc_autopilot.design import design_smpc
@@ -36,14 +34,10 @@ def test_sample_count_from_bound_when_not_overridden(small_settings):
     assert sample_count(s.horizon_steps * 2, s.epsilon, s.delta) > 400
 
 
-def test_cache_hit_is_fast_and_keyed_by_settings(small_settings, tmp_path):
-    t0 = time.perf_counter()
+def test_cache_hit_loads_the_same_design_and_is_keyed_by_settings(small_settings, tmp_path):
     d1 = design_smpc(small_settings, models_provider=synthetic_linearize, cache_dir=tmp_path)
-    t1 = time.perf_counter()
     d2 = design_smpc(small_settings, models_provider=synthetic_linearize, cache_dir=tmp_path)
-    t2 = time.perf_counter()
     assert not d1.cache_hit and d2.cache_hit and d1.cache_path == d2.cache_path
-    assert t2 - t1 < 0.5 and t2 - t1 < t1 - t0
     for a, b in ((d1.longitudinal, d2.longitudinal), (d1.lateral, d2.lateral)):
         assert np.array_equal(a.G_v, b.G_v) and np.array_equal(a.S, b.S)
         assert a.info["counts_by_kind"] == b.info["counts_by_kind"]

@@ -31,7 +31,6 @@ def test_recursive_feasibility_and_violation_synthetic(small_design, small_setti
 
 @pytest.fixture(scope="module")
 def jsbsim_design(tmp_path_factory, small_settings):
-    pytest.importorskip("aircraft.linear_models")
     s = small_settings.replace(horizon_steps=5, sample_count_override=2000,
                                interpolation_check_points=1)
     return design_smpc(s, cache_dir=tmp_path_factory.mktemp("smpc_jsbsim"))
