@@ -1,0 +1,55 @@
+"""What the path-following laws read and what they give."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["LateralCommand", "VehicleState"]
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleState:
+    """The aircraft as the laws see it, in the local frame.
+
+    Attributes
+    ----------
+    north_m, east_m : float
+        Position, m.
+    v_north_mps, v_east_mps : float
+        Ground velocity, m/s.
+    heading_rad : float
+        Heading, rad clockwise from north (the direction of the air velocity).
+    airspeed_mps : float
+        True airspeed, m/s.
+    wind_north_mps, wind_east_mps : float
+        Wind estimate (where the air moves toward), m/s.
+    """
+
+    north_m: float
+    east_m: float
+    v_north_mps: float
+    v_east_mps: float
+    heading_rad: float
+    airspeed_mps: float
+    wind_north_mps: float = 0.0
+    wind_east_mps: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class LateralCommand:
+    """A law's output.
+
+    Attributes
+    ----------
+    acceleration_mps2 : float
+        Lateral acceleration demand, m/s^2, positive to the right.
+    course_ref_rad : float
+        The direction the law steers toward, rad clockwise from north: L1's line of sight,
+        NPFG's air-velocity reference (a heading). Logged as the heading reference.
+    feasibility : float
+        NPFG's bearing feasibility in [0, 1]; 1 for L1.
+    """
+
+    acceleration_mps2: float
+    course_ref_rad: float
+    feasibility: float = 1.0
