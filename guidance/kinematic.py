@@ -21,9 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from guidance.heading_loop import HeadingLoop
+from guidance.laws import make_guidance
 from guidance.settings import GRAVITY_MPS2, GuidanceSettings
-from guidance.waypoints import NavState, Phase, ReachEvent, WaypointGuidance
+from guidance.waypoints import NavState, Phase, ReachEvent
 
 __all__ = ["CteStatistics", "KinematicAircraft", "KinematicFlight", "crosswind",
            "fly_mission"]
@@ -207,8 +207,8 @@ def fly_mission(mission, settings: GuidanceSettings | None = None, *,
                 wind_mps: tuple[float, float] = (0.0, 0.0), loop: bool = False,
                 max_time_s: float | None = None, roll_time_constant_s: float = 0.3,
                 start: tuple[float, float] | None = None,
-                start_heading_rad: float | None = None) -> KinematicFlight:
-    """Fly a mission with the kinematic aircraft, the guidance and the heading loop.
+                start_heading_rad: float | None = None, law: str = "paper") -> KinematicFlight:
+    """Fly a mission with the kinematic aircraft and a guidance law (:mod:`guidance.laws`).
 
     Parameters
     ----------
@@ -228,9 +228,12 @@ def fly_mission(mission, settings: GuidanceSettings | None = None, *,
         Starting position, m; home (the origin) by default.
     start_heading_rad : float, optional
         Initial heading; toward the first waypoint by default.
+    law : str, optional
+        ``paper`` (the waypoint guidance and its heading loop, the default), ``l1`` or
+        ``npfg`` (:func:`guidance.laws.make_guidance`).
     """
     settings = settings if settings is not None else GuidanceSettings()
-    guidance = WaypointGuidance(mission, settings, loop=loop)
+    guidance = make_guidance(law, mission, settings, loop=loop)
     points = guidance.points
     north0, east0 = start if start is not None else (0.0, 0.0)
     if start_heading_rad is None:
@@ -243,7 +246,6 @@ def fly_mission(mission, settings: GuidanceSettings | None = None, *,
                                  airspeed_mps=settings.airspeed_mps,
                                  roll_time_constant_s=roll_time_constant_s,
                                  wind_north_mps=wind_mps[0], wind_east_mps=wind_mps[1])
-    heading_loop = HeadingLoop(settings)
     dt = settings.guidance_period_s
     steps = int(round(max_time_s / dt))
     rows = []
@@ -252,8 +254,8 @@ def fly_mission(mission, settings: GuidanceSettings | None = None, *,
         nav = aircraft.nav_state()
         started = time.perf_counter()
         ref = guidance.update(nav)
+        phi_ref = guidance.phi_ref_rad
         spent += time.perf_counter() - started
-        phi_ref = heading_loop.update(ref.psi_ref_rad, nav.heading_rad, ref.turn_rate_ref_radps)
         rows.append((step * dt, nav.north_m, nav.east_m, nav.heading_rad, aircraft.bank_rad,
                      ref.psi_ref_rad, phi_ref, ref.cross_track_m, int(ref.phase), ref.leg,
                      ref.target))
