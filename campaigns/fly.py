@@ -22,6 +22,7 @@ import math
 import sys
 
 from aircraft.cli import OneLineParser, fail, positive_float
+from guidance.laws import GUIDANCE_LAWS
 
 __all__ = ["build_parser", "main"]
 
@@ -39,6 +40,8 @@ def build_parser() -> argparse.ArgumentParser:
     pace.add_argument("--realtime", action="store_true", help="wall clock = sim time (default)")
     pace.add_argument("--speedup", type=positive_float, default=1.0, help="sim seconds per wall second")
     parser.add_argument("--controller", choices=("smpc", "lqmpc"), default="smpc")
+    parser.add_argument("--guidance", choices=GUIDANCE_LAWS, default="paper",
+                        help="lateral guidance law in AUTO (paper; l1: ArduPlane, npfg: PX4)")
     parser.add_argument("--seed", type=int, default=0, help="turbulence seed of the flights")
     parser.add_argument("--wind", type=float, default=0.0, help="steady wind, m/s (0)")
     parser.add_argument("--max-sim-time", type=float, default=0.0,
@@ -84,7 +87,8 @@ def main(argv: list[str] | None = None) -> int:
             fail(f"{PROG}: {error}")
         wind_to_deg = scenario.wind_to_deg
     wanted = args.missions if args.missions is not None else (1 if first is not None else 0)
-    options = VehicleOptions(controller=args.controller, speedup=speedup, seed=args.seed,
+    options = VehicleOptions(controller=args.controller, guidance=args.guidance,
+                             speedup=speedup, seed=args.seed,
                              wind_mps=args.wind, wind_to_deg=wind_to_deg,
                              max_sim_time_s=args.max_sim_time or DEFAULT_FLIGHT_LIMIT_S,
                              home_item=not args.no_home_item,

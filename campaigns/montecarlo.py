@@ -7,7 +7,9 @@ it fits any integer column): the spawn key of child ``i`` is ``(i,)`` whatever `
 ``seed`` alone. In that generator, in this order:
 
 * mass, cruise-speed and inertia factors ``~ U[1 - u, 1 + u]``,
-* wind intensity ``~ U[-wind_max, +wind_max]`` m/s along the mission's fixed direction,
+* wind intensity ``~ U[-wind_max, +wind_max]`` m/s along the mission's fixed direction
+  (with ``wind_draw = "fixed"`` the draw is made and replaced by ``wind_max``, so the
+  turbulence seed that follows is the same as with the symmetric draw),
 * the JSBSim turbulence seed ``~ U{1, ..., 2**31 - 1}``.
 """
 
@@ -69,12 +71,15 @@ def run_seed(campaign_seed: int, index: int) -> int:
 
 
 def draw_run(index: int, seed: int, uncertainty: float, wind_max_mps: float,
-             wind_to_deg: float) -> RunSpec:
-    """Draw one run's parameters from its own seed (see the module docstring)."""
+             wind_to_deg: float, fixed_wind: bool = False) -> RunSpec:
+    """Draw one run's parameters from its own seed (see the module docstring);
+    ``fixed_wind``: the intensity is ``wind_max_mps``."""
     rng = np.random.default_rng(seed)
     lo, hi = 1.0 - uncertainty, 1.0 + uncertainty
     mass, speed, inertia = (float(x) for x in rng.uniform(lo, hi, size=3))
     wind = float(rng.uniform(-wind_max_mps, wind_max_mps))
+    if fixed_wind:
+        wind = float(wind_max_mps)
     turbulence_seed = int(rng.integers(1, 2**31 - 1, endpoint=True))
     return RunSpec(index=index, seed=seed, mass_scale=mass, speed_scale=speed,
                    inertia_scale=inertia, wind_mps=wind, wind_to_deg=float(wind_to_deg),
@@ -88,5 +93,5 @@ def draw_runs(settings: CampaignSettings) -> tuple[RunSpec, ...]:
     for index, child in enumerate(children):
         seed = int(child.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
         specs.append(draw_run(index, seed, settings.uncertainty, settings.wind_max_mps,
-                              settings.wind_to_deg))
+                              settings.wind_to_deg, settings.wind_draw == "fixed"))
     return tuple(specs)

@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 from campaigns.scenarios import MISSIONS, ScenarioError, resolve_scenario
-from campaigns.settings import CONTROLLERS, CampaignSettings, SettingsError
+from campaigns.settings import CONTROLLERS, GUIDANCE_LAWS, CampaignSettings, SettingsError
 
 __all__ = ["main", "build_parser"]
 
@@ -40,6 +40,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--controller-dt", type=float, default=None, metavar="S",
                    help="autopilot period in s (default: the controller's own, "
                         "smpc 0.1, lqmpc 0.01)")
+    p.add_argument("--guidance", choices=GUIDANCE_LAWS, default=None,
+                   help="lateral guidance law (default paper; l1: ArduPlane, npfg: PX4)")
     p.add_argument("--seed", type=int, default=None, help="campaign seed (default 0)")
     p.add_argument("--workers", type=int, default=0,
                    help="worker processes (0: all cores)")
@@ -96,7 +98,7 @@ def _settings_from_args(args: argparse.Namespace) -> CampaignSettings:
     overrides = {"runs": args.runs, "controller": args.controller, "seed": args.seed,
                  "uncertainty": args.uncertainty, "wind_max_mps": args.wind_max,
                  "wind_to_deg": args.wind_direction, "max_sim_time_s": args.max_sim_time,
-                 "controller_dt_s": args.controller_dt,
+                 "controller_dt_s": args.controller_dt, "guidance": args.guidance,
                  "turbulence_w20_mps": args.turbulence}
     base.update({k: v for k, v in overrides.items() if v is not None})
     if args.no_turbulence:

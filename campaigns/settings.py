@@ -13,11 +13,19 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["CONTROLLERS", "CampaignSettings", "SettingsError", "PLANT_DT_S", "LOG_DT_S"]
+from guidance.laws import GUIDANCE_LAWS
+
+__all__ = ["CONTROLLERS", "GUIDANCE_LAWS", "WIND_DRAWS", "CampaignSettings", "SettingsError",
+           "PLANT_DT_S", "LOG_DT_S"]
 
 #: Controllers the SIL loop can fly, and their own sampling period in s (the default
 #: ``controller_dt_s``): the SMPC of the paper runs at 0.1 s, the LQMPC needed 0.01 s.
 CONTROLLERS: dict[str, float] = {"smpc": 0.1, "lqmpc": 0.01}
+
+#: How a run's wind intensity is drawn: ``symmetric`` uniformly in +-``wind_max_mps`` (the
+#: paper's), ``fixed`` at ``wind_max_mps`` along ``wind_to_deg`` in every run (the guidance
+#: comparison's wind levels; :mod:`campaigns.montecarlo`).
+WIND_DRAWS: tuple[str, ...] = ("symmetric", "fixed")
 
 #: JSBSim integration step of the plant, s.
 PLANT_DT_S = 0.01
@@ -56,7 +64,11 @@ class CampaignSettings:
         Half-width u of the uniform draws of the mass, cruise-speed and inertia factors in
         [1 - u, 1 + u]; the paper uses 0.3.
     wind_max_mps : float
-        The wind intensity is drawn uniformly in [-wind_max_mps, +wind_max_mps].
+        The wind intensity is drawn uniformly in [-wind_max_mps, +wind_max_mps] (or is
+        ``wind_max_mps``, see ``wind_draw``).
+    wind_draw : str
+        ``symmetric`` (the paper's draw, the default) or ``fixed``: every run flies
+        ``wind_max_mps`` toward ``wind_to_deg`` (:data:`WIND_DRAWS`).
     wind_to_deg : float
         Fixed wind direction of the mission: where the air moves toward, degrees clockwise
         from north. A negative intensity blows the other way.
@@ -73,6 +85,9 @@ class CampaignSettings:
         mass (``campaigns.sil.trim_schedule_at_mass``) instead of the nominal one, and the
         disturbance observer estimates only what remains. Off by default: the autopilot
         is told nothing of the run's mass.
+    guidance : str
+        The lateral guidance law (:data:`guidance.laws.GUIDANCE_LAWS`): ``paper`` (the
+        default), ``l1`` (ArduPlane) or ``npfg`` (PX4).
     """
 
     scenario: str
@@ -87,6 +102,8 @@ class CampaignSettings:
     turbulence_w20_mps: float = 1.0
     max_sim_time_s: float = 0.0
     known_mass_scale: bool = False
+    guidance: str = "paper"
+    wind_draw: str = "symmetric"
 
     def __post_init__(self) -> None:
         if not self.scenario:
@@ -123,6 +140,12 @@ class CampaignSettings:
         if not isinstance(self.known_mass_scale, bool):
             raise SettingsError(
                 f"known_mass_scale: expected true or false, got {self.known_mass_scale!r}")
+        if self.guidance not in GUIDANCE_LAWS:
+            raise SettingsError(
+                f"guidance: expected one of {', '.join(GUIDANCE_LAWS)}, got {self.guidance!r}")
+        if self.wind_draw not in WIND_DRAWS:
+            raise SettingsError(
+                f"wind_draw: expected one of {', '.join(WIND_DRAWS)}, got {self.wind_draw!r}")
         if not (math.isfinite(self.max_sim_time_s) and self.max_sim_time_s >= 0.0):
             raise SettingsError(
                 f"max-sim-time: expected seconds >= 0 (0: to mission end), "

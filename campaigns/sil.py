@@ -6,7 +6,9 @@ One flight, multi-rate as in the paper:
   factors, steady wind along the mission's direction and seeded Dryden turbulence, and
   integrates the battery every step;
 * every 0.1 s the guidance reads the navigation state and gives ``u_ref, h_ref, psi_ref``,
-  and the heading PID turns ``psi_ref`` into ``phi_ref``;
+  and the heading PID turns ``psi_ref`` into ``phi_ref`` (``settings.guidance = "paper"``);
+  or a path-following law (``l1``, ``npfg``) gives ``u_ref, h_ref`` and ``phi_ref`` from its
+  lateral acceleration (:mod:`guidance.laws`);
 * every ``controller_dt_s`` (0.1 s for the SMPC, 0.01 s for the LQMPC) the autopilot solves
   its QPs and gives throttle, elevator and aileron, held by the plant until the next step;
 * every 0.1 s a log row is written (:data:`campaigns.flight_log.COLUMNS`).
@@ -231,13 +233,15 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
     """
     from aircraft.plant import Plant
     from guidance.heading_loop import HeadingLoop
+    from guidance.laws import make_guidance
     from guidance.waypoints import NavState, WaypointGuidance
     from smpc_autopilot.autopilot import AttitudeReference
 
     mission = mission_for(settings.mission_path)
     gsettings = guidance_settings_for(NOMINAL_AIRSPEED_MPS * spec.speed_scale)
     plant = Plant(plant_settings_for(settings, spec, mission))
-    guidance = WaypointGuidance(mission, gsettings)
+    guidance = (WaypointGuidance(mission, gsettings) if settings.guidance == "paper"
+                else make_guidance(settings.guidance, mission, gsettings))
     heading = HeadingLoop(gsettings)
     steer = guidance if navigator is None else navigator(guidance, heading)
     autopilot = (make_autopilot(settings.controller, settings.controller_dt_s)
@@ -271,8 +275,12 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
                 s = plant.state
                 ref = steer.update(NavState(s.north_m, s.east_m, s.h_m, s.v_north_mps,
                                             s.v_east_mps, s.psi_rad, s.airspeed_mps))
-                phi_ref = heading.update(ref.psi_ref_rad, s.psi_rad, ref.turn_rate_ref_radps,
-                                         s.airspeed_mps)
+                # a path-following law gives its own atan(a / g) (guidance.laws); the paper's
+                # guidance and the circles have the heading loop turn psi_ref into phi_ref
+                phi_ref = getattr(steer, "bank_ref_rad", None)
+                if phi_ref is None:
+                    phi_ref = heading.update(ref.psi_ref_rad, s.psi_rad,
+                                             ref.turn_rate_ref_radps, s.airspeed_mps)
             if k % n_ctrl == 0:
                 if not guide:
                     s = plant.state

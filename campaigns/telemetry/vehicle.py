@@ -37,6 +37,9 @@ class VehicleOptions:
     ----------
     controller : str
         ``smpc`` or ``lqmpc``.
+    guidance : str
+        The mission's lateral guidance law (:data:`guidance.laws.GUIDANCE_LAWS`); the
+        circles of the other modes are the loiter guidance's whatever it is.
     speedup : float
         Simulated seconds per wall second (``math.inf``: as fast as it goes).
     seed : int
@@ -54,6 +57,7 @@ class VehicleOptions:
     """
 
     controller: str = "smpc"
+    guidance: str = "paper"
     speedup: float = 1.0
     seed: int = 0
     wind_mps: float = 0.0
@@ -103,7 +107,7 @@ class Vehicle:
 
         o = self.options
         return CampaignSettings(scenario=scenario, mission_path=mission_path,
-                                controller=o.controller,
+                                controller=o.controller, guidance=o.guidance,
                                 controller_dt_s=0.1 if o.controller == "smpc" else 0.01,
                                 seed=o.seed, runs=1, uncertainty=0.0,
                                 wind_max_mps=abs(o.wind_mps), wind_to_deg=o.wind_to_deg,

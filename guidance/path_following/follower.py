@@ -158,6 +158,12 @@ class PathFollowingGuidance:
         return self._wind_north, self._wind_east
 
     @property
+    def bank_ref_rad(self) -> float:
+        """The bank reference this guidance gives itself (:attr:`phi_ref_rad`): the SIL loop
+        flies it instead of the heading loop's (the paper's guidance has none)."""
+        return self.phi_ref_rad
+
+    @property
     def lead_delays_s(self) -> dict[int, float]:
         """Empty: no lead turns (the paper guidance's learnt delays)."""
         return {}

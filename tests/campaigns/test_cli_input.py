@@ -15,6 +15,7 @@ from campaigns.run import main
     (["{plan}", "--runs", "0"], "runs"),
     (["{plan}", "--runs", "two"], "--runs"),
     (["{plan}", "--controller", "pid"], "--controller"),
+    (["{plan}", "--guidance", "pid"], "--guidance"),
     (["{plan}", "--controller-dt", "0.015"], "controller-dt"),
     (["{plan}", "--uncertainty", "1.5"], "uncertainty"),
     (["{plan}", "--wind-max", "-1"], "wind-max"),

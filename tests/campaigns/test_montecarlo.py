@@ -81,3 +81,17 @@ def test_a_run_flies_the_design_the_campaign_shipped(monkeypatch):
     outcome = runner.execute_run(settings, draw_runs(settings)[0], design=shipped)
     assert seen["design"] is shipped
     assert "stop after the design lookup" in outcome.record.reason
+
+
+def test_fixed_wind_draws_everything_else_as_the_symmetric_draw():
+    """wind_draw = "fixed": every run flies wind_max_mps, and its factors and turbulence
+    seed are those of the symmetric draw (the guidance comparison's same draws)."""
+    fixed = draw_runs(_settings(seed=9, runs=6, wind_max_mps=8.0, wind_draw="fixed"))
+    symmetric = draw_runs(_settings(seed=9, runs=6, wind_max_mps=8.0))
+    calm = draw_runs(_settings(seed=9, runs=6, wind_max_mps=1.0, wind_draw="fixed"))
+    assert all(s.wind_mps == 8.0 for s in fixed)
+    assert all(s.wind_mps == 1.0 for s in calm)
+    assert any(abs(s.wind_mps) < 8.0 for s in symmetric)
+    for a, b, c in zip(fixed, symmetric, calm):
+        for name in ("seed", "mass_scale", "speed_scale", "inertia_scale", "turbulence_seed"):
+            assert getattr(a, name) == getattr(b, name) == getattr(c, name)

@@ -14,7 +14,8 @@ def _settings(**kw):
 def test_toml_round_trip(tmp_path):
     s = _settings(seed=7, runs=3, uncertainty=0.25, wind_max_mps=0.5, wind_to_deg=12.5,
                   turbulence_w20_mps=0.0, max_sim_time_s=30.0, controller="lqmpc",
-                  controller_dt_s=0.01, mission_path='/a "quoted"\\path.plan')
+                  controller_dt_s=0.01, mission_path='/a "quoted"\\path.plan',
+                  guidance="npfg", wind_draw="fixed")
     path = tmp_path / "campaign.toml"
     path.write_text(s.to_toml())
     assert CampaignSettings.from_toml(path) == s
@@ -24,6 +25,7 @@ def test_toml_round_trip(tmp_path):
     ("runs", 0), ("runs", 2.5), ("seed", -1), ("uncertainty", 1.0), ("uncertainty", -0.1),
     ("wind_max_mps", -1.0), ("controller", "pid"), ("controller_dt_s", 0.015),
     ("controller_dt_s", 0.0), ("max_sim_time_s", -5.0), ("max_sim_time_s", float("nan")),
+    ("guidance", "pid"), ("wind_draw", "gusty"),
 ])
 def test_out_of_range_is_an_error(field, value):
     with pytest.raises(SettingsError, match=field.split("_")[0]):
@@ -83,3 +85,13 @@ def test_trim_schedule_at_the_known_mass():
     np.testing.assert_allclose(u, lin.u_trim, atol=1e-9)
     xh, uh = heavy.at(float(lin.x_trim[0]))
     assert xh[1] > x[1] + 0.02 and uh[0] > u[0] + 0.03 and uh[1] < u[1] - 0.02
+
+
+def test_a_campaign_toml_without_guidance_or_wind_draw_is_the_papers(tmp_path):
+    """Campaigns written before the laws could be chosen (tests/reference among them) read
+    back as the paper's guidance with the symmetric wind draw."""
+    path = tmp_path / "c.toml"
+    path.write_text('[campaign]\nscenario = "x"\nmission_path = "/m.plan"\n')
+    settings = CampaignSettings.from_toml(path)
+    assert (settings.guidance, settings.wind_draw) == ("paper", "symmetric")
+    assert _settings(guidance="l1").resume_conflicts(_settings()) == ["guidance"]
