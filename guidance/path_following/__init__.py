@@ -5,9 +5,9 @@ from guidance.path_following.l1 import L1Law, L1Settings, l1_distance_m, l1_late
 from guidance.path_following.npfg import (NPFGLaw, NPFGSettings, bearing_feasibility,
                                           npfg_lateral_acceleration, track_error_bound_m)
 from guidance.path_following.paths import CirclePath, LinePath, PathPoint
-from guidance.path_following.state import LateralCommand, VehicleState
+from guidance.path_following.state import LateralCommand, PathFollowingLaw, VehicleState
 
 __all__ = ["CirclePath", "L1Law", "L1Settings", "LateralCommand", "LinePath", "NPFGLaw",
-           "NPFGSettings", "PathFollowingGuidance", "PathPoint", "VehicleState",
+           "NPFGSettings", "PathFollowingGuidance", "PathFollowingLaw", "PathPoint", "VehicleState",
            "WaypointUnreachable", "bearing_feasibility", "l1_distance_m",
            "l1_lateral_acceleration", "npfg_lateral_acceleration", "track_error_bound_m"]

@@ -51,7 +51,7 @@ from itertools import pairwise
 from guidance.angles import wrap_pi
 from guidance.cross_track import Leg
 from guidance.path_following.paths import LinePath
-from guidance.path_following.state import VehicleState
+from guidance.path_following.state import PathFollowingLaw, VehicleState
 from guidance.settings import GRAVITY_MPS2, LEG_TOLERANCE_M, GuidanceSettings
 from guidance.waypoints import GuidanceReference, Phase, ReachEvent, _points_of
 
@@ -72,8 +72,8 @@ class PathFollowingGuidance:
     ----------
     mission : Mission or sequence of (north_m, east_m, altitude_m)
         The waypoints.
-    law : L1Law or NPFGLaw
-        The lateral law and its waypoint acceptance.
+    law : PathFollowingLaw
+        The lateral law and its waypoint acceptance (L1Law, NPFGLaw).
     settings : GuidanceSettings, optional
         Airspeed, rate limits, bank limits, turn-exit tolerance, wind filter, period.
     loop : bool, optional
@@ -87,6 +87,9 @@ class PathFollowingGuidance:
         The bank reference of the last :meth:`update`, rad.
     reach_events : list of ReachEvent
         Waypoints reached, in order.
+    last_command : LateralCommand or None
+        The law's output of the last :meth:`update` (acceleration, course reference,
+        feasibility).
 
     Raises
     ------
@@ -95,7 +98,7 @@ class PathFollowingGuidance:
         guidance refuses the same missions).
     """
 
-    def __init__(self, mission, law, settings: GuidanceSettings | None = None, *,
+    def __init__(self, mission, law: PathFollowingLaw, settings: GuidanceSettings | None = None, *,
                  loop: bool = False,
                  max_turns_per_waypoint: float = MAX_TURNS_PER_WAYPOINT) -> None:
         self.settings = settings = settings if settings is not None else GuidanceSettings()

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
-__all__ = ["LateralCommand", "VehicleState"]
+__all__ = ["LateralCommand", "PathFollowingLaw", "VehicleState"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,3 +54,27 @@ class LateralCommand:
     acceleration_mps2: float
     course_ref_rad: float
     feasibility: float = 1.0
+
+
+class PathFollowingLaw(Protocol):
+    """A lateral law with its autopilot's waypoint acceptance (L1Law, NPFGLaw).
+
+    Attributes
+    ----------
+    name : str
+        The law's name in :data:`guidance.laws.GUIDANCE_LAWS`.
+    finish_line : bool
+        A waypoint also counts as reached once the aircraft is past the perpendicular to
+        the leg through it.
+    """
+
+    name: str
+    finish_line: bool
+
+    def acceptance_radius_m(self, ground_speed_mps: float) -> float:
+        """Distance from a waypoint inside which it is reached, m."""
+        ...
+
+    def command(self, path, state: VehicleState) -> LateralCommand:
+        """The lateral acceleration demand on ``path`` (a LinePath or CirclePath)."""
+        ...
