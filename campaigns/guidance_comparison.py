@@ -42,9 +42,9 @@ from campaigns.records import COMPLETED, read_record, run_paths
 from campaigns.settings import CampaignSettings
 from guidance.laws import GUIDANCE_LAWS
 
-__all__ = ["ROW_KEYS", "WIND_LEVELS_MPS", "campaign_folder", "comparison_settings",
-           "guidance_row", "guidance_table", "run_comparison", "tracks_figure",
-           "turn_overshoots_m", "MIN_TURN_DEG"]
+__all__ = ["BEST_METRICS", "ROW_KEYS", "WIND_LEVELS_MPS", "best_by_metric",
+           "campaign_folder", "comparison_settings", "guidance_row", "guidance_table",
+           "run_comparison", "tracks_figure", "turn_overshoots_m", "MIN_TURN_DEG"]
 
 #: Default wind levels, m/s (8 m/s is 60 % of the 13.5 m/s cruise airspeed).
 WIND_LEVELS_MPS: tuple[float, ...] = (1.0, 5.0, 8.0)
@@ -230,6 +230,42 @@ def _fmt(value, spec: str) -> str:
     return "n/a" if value is None else format(value, spec)
 
 
+#: The metrics compared for the best law, all lower-is-better: (key, label, unit, scale).
+BEST_METRICS = (("cte_rms_m", "CTE RMS on straights", "m", 1.0),
+                ("cte_max_m", "CTE max on straights", "m", 1.0),
+                ("overshoot_m", "overshoot", "m", 1.0),
+                ("mission_time_s", "mission time", "s", 1.0),
+                ("battery_used_pct", "battery used", "%", 1.0),
+                ("fallback_share", "fallback share", "%", 100.0))
+
+
+def best_by_metric(rows: list[dict]) -> list[dict]:
+    """Per metric of :data:`BEST_METRICS` and wind level, the law with the lowest value and
+    the runner-up: ``{"metric", "wind_mps", "best", "value", "next", "next_value",
+    "margin", "ratio"}`` (values scaled as printed; ``margin = next_value - value``,
+    ``ratio = next_value / value``, None when ``value`` is 0). Laws tied at the lowest
+    value are all named in ``best`` (``"l1 = npfg"``); ``next`` is None when every law ties.
+    Laws without a value (no completed run) are left out; a metric with fewer than two
+    laws is skipped."""
+    out = []
+    winds = list(dict.fromkeys(row["wind_mps"] for row in rows))
+    for key, _, _, scale in BEST_METRICS:
+        for wind in winds:
+            ranked = sorted((row[key] * scale, row["law"]) for row in rows
+                            if row["wind_mps"] == wind and row[key] is not None)
+            if len(ranked) < 2:
+                continue
+            value = ranked[0][0]
+            best = [law for v, law in ranked if v == value]
+            rest = [(v, law) for v, law in ranked if v != value]
+            after, runner = rest[0] if rest else (None, None)
+            out.append({"metric": key, "wind_mps": wind, "best": " = ".join(best),
+                        "value": value, "next": runner, "next_value": after,
+                        "margin": None if after is None else after - value,
+                        "ratio": after / value if after is not None and value > 0 else None})
+    return out
+
+
 def guidance_table(rows: list[dict], base: CampaignSettings) -> str:
     """The rows as a markdown table, with a line of the settings they were flown with and
     the reasons of the runs that did not complete."""
@@ -251,6 +287,18 @@ def guidance_table(rows: list[dict], base: CampaignSettings) -> str:
             f"| {_fmt(row['overshoot_m'], '.1f')} | {_fmt(row['mission_time_s'], '.0f')} "
             f"| {_fmt(row['battery_used_pct'], '.1f')} "
             f"| {_fmt(None if share is None else 100.0 * share, '.2f')} |")
+    labels = {key: (label, unit) for key, label, unit, _ in BEST_METRICS}
+    best = best_by_metric(rows)
+    if best:
+        lines += ["", "| lowest | wind [m/s] | law | value | next | its value | margin |",
+                  "|---|---|---|---|---|---|---|"]
+        for b in best:
+            label, unit = labels[b["metric"]]
+            ratio = "" if b["ratio"] is None else f" (x{b['ratio']:.2f})"
+            runner = ("| all equal | | " if b["next"] is None else
+                      f"| {b['next']} | {b['next_value']:.2f} | {b['margin']:.2f}{ratio} ")
+            lines.append(f"| {label} [{unit}] | {b['wind_mps']:g} | {b['best']} "
+                         f"| {b['value']:.2f} {runner}|")
     failures = [(row, f) for row in rows for f in row.get("failed", [])]
     if failures:
         lines += ["", "Runs that did not complete:", ""]
@@ -260,33 +308,58 @@ def guidance_table(rows: list[dict], base: CampaignSettings) -> str:
 
 
 def _zoom_center(points: list[tuple[float, float]], turn_diameter_m: float
-                 ) -> tuple[str, tuple[float, float]]:
-    """What the figure zooms on, and its centre ``(north, east)``: the middle of the first
-    leg shorter than a turn diameter between two others (a lane end), else the first
-    corner of 45 deg or more, else the second waypoint."""
+                 ) -> tuple[str, tuple[float, float], tuple[int, int]]:
+    """What the figure zooms on: its label, centre ``(north, east)`` and the targets
+    (first, last) whose part of a track it shows. The middle of the first leg shorter than
+    a turn diameter between two others (a lane end: the row toward it, the short leg and
+    the next row), else the first corner of 45 deg or more, else the second waypoint."""
     courses = _leg_courses_deg(points)
     for k in range(1, len(points) - 2):
         if math.dist(points[k], points[k + 1]) < turn_diameter_m:
             middle = (0.5 * (points[k][0] + points[k + 1][0]),
                       0.5 * (points[k][1] + points[k + 1][1]))
-            return f"lane end, waypoints {k} and {k + 1}", middle
+            return f"lane end, waypoints {k} and {k + 1}", middle, (k, k + 2)
     for k in range(1, len(points) - 1):
         if abs(_wrap_deg(courses[k] - courses[k - 1])) >= 45.0:
-            return f"corner at waypoint {k}", points[k]
-    return "waypoint 1", points[1]
+            return f"corner at waypoint {k}", points[k], (k, k + 1)
+    return "waypoint 1", points[1], (1, 2)
+
+
+def _around_switch(log, target: int, before_s: float = 5.0, after_s: float = 20.0):
+    """Rows of ``log`` from ``before_s`` before waypoint ``target`` was reached to
+    ``after_s`` after (a boolean mask; empty when it never was)."""
+    time_s, active = log["time_s"], log["active_waypoint"]
+    reached = np.flatnonzero(active > target)
+    if reached.size == 0:
+        return np.zeros(len(log), dtype=bool)
+    t0 = time_s[reached[0]]
+    return (time_s >= t0 - before_s) & (time_s <= t0 + after_s)
+
+
+def _wind_label(ax, wind_to_deg: float, wind_mps: float) -> None:
+    """An arrow in the lower centre of ``ax`` pointing where the air goes, and the wind."""
+    dx, dy = math.sin(math.radians(wind_to_deg)), math.cos(math.radians(wind_to_deg))
+    x0, y0, length = 0.5, 0.1, 0.06
+    ax.annotate("", xy=(x0 + length * dx, y0 + length * dy),
+                xytext=(x0 - length * dx, y0 - length * dy), xycoords="axes fraction",
+                arrowprops=dict(arrowstyle="-|>", color="black", lw=2.0))
+    ax.text(x0 + 0.09, y0, f"wind {wind_mps:g} m/s\ntoward {wind_to_deg:.0f}°",
+            transform=ax.transAxes, fontsize=8, va="center")
 
 
 def tracks_figure(out_dir: str | Path, base: CampaignSettings, laws: tuple[str, ...],
                   winds_mps: tuple[float, ...], path: str | Path | None = None,
-                  zoom_half_width_m: float = 80.0) -> Path:
-    """``OUT/tracks.png``: per wind level (columns) every completed run's track of each law
-    over the planned path (top), and a zoom on one lane end or corner (bottom)."""
+                  zoom_margin_m: float = 10.0) -> Path:
+    """``OUT/tracks.png``: per wind level (columns) every run's track of each law over the
+    planned path (top), and run 0 of each law through one lane end or corner (bottom: its
+    track from 5 s before to 20 s after it reached the waypoint there, framed with
+    ``zoom_margin_m`` around it)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from campaigns.figures import draw_wind_arrow, planned_path
+    from campaigns.figures import planned_path
     from campaigns.sil import guidance_settings_for
 
     out_dir = Path(out_dir)
@@ -294,41 +367,51 @@ def tracks_figure(out_dir: str | Path, base: CampaignSettings, laws: tuple[str, 
     north, east = planned_path(base.mission_path)
     points = list(zip(north.tolist(), east.tolist()))
     diameter = 2.0 * guidance_settings_for(13.5).turn_radius_m
-    zoom_label, (zn, ze) = _zoom_center(points, diameter)
+    zoom_label, centre, (first, _) = _zoom_center(points, diameter)
     cols = len(winds_mps)
-    fig, axes = plt.subplots(2, cols, figsize=(5.2 * cols, 10), squeeze=False)
+    fig, axes = plt.subplots(2, cols, figsize=(5.2 * cols, 10.4), squeeze=False)
     for col, wind in enumerate(winds_mps):
         top, bottom = axes[0][col], axes[1][col]
+        frame_n, frame_e = [centre[0]], [centre[1]]
         for ax in (top, bottom):
             ax.plot(east, north, "k--", lw=0.9, label="planned path")
             ax.plot(east, north, "ko", ms=2.5)
         for law in laws:
             settings = comparison_settings(base, law, wind)
             folder = campaign_folder(out_dir, law, wind)
-            first = True
+            color = LAW_COLORS.get(law, "gray")
+            drawn = 0
             for index in range(settings.runs):
-                csv_path, json_path = run_paths(folder, index)
+                csv_path = run_paths(folder, index)[0]
                 if not csv_path.is_file():
                     continue
                 log = read_log(csv_path)
                 if not len(log):
                     continue
-                label = law if first else None
-                for ax in (top, bottom):
-                    ax.plot(log["east_m"], log["north_m"], color=LAW_COLORS.get(law, "gray"),
-                            lw=0.8, alpha=0.8, label=label)
-                first = False
-        draw_wind_arrow(top, base.wind_to_deg, wind)
+                top.plot(log["east_m"], log["north_m"], color=color, lw=0.7, alpha=0.7,
+                         label=f"{law} ({settings.runs} runs)" if drawn == 0 else None)
+                if index == 0:
+                    part = _around_switch(log, first)
+                    bottom.plot(log["east_m"][part], log["north_m"][part], color=color,
+                                lw=1.4, label=f"{law}, run 0")
+                    frame_n += list(log["north_m"][part])
+                    frame_e += list(log["east_m"][part])
+                drawn += 1
+        _wind_label(top, base.wind_to_deg, wind)
         top.set_title(f"{base.scenario}, wind {wind:g} m/s")
-        bottom.set_xlim(ze - zoom_half_width_m, ze + zoom_half_width_m)
-        bottom.set_ylim(zn - zoom_half_width_m, zn + zoom_half_width_m)
+        # a square frame around the parts shown
+        half = 0.5 * max(np.ptp(frame_n), np.ptp(frame_e)) + zoom_margin_m
+        mid_n = 0.5 * (min(frame_n) + max(frame_n))
+        mid_e = 0.5 * (min(frame_e) + max(frame_e))
+        bottom.set_xlim(mid_e - half, mid_e + half)
+        bottom.set_ylim(mid_n - half, mid_n + half)
         bottom.set_title(f"{zoom_label}, wind {wind:g} m/s")
         for ax in (top, bottom):
             ax.set_aspect("equal", adjustable="datalim" if ax is top else "box")
             ax.grid(True, alpha=0.3)
             ax.set_xlabel("east of home [m]")
             ax.set_ylabel("north of home [m]")
-        top.legend(loc="upper right", fontsize=8)
+            ax.legend(loc="upper right", fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)

@@ -194,3 +194,26 @@ def test_fly_rejects_an_unknown_guidance_in_one_line():
                          text=True, env=dict(os.environ, PYTHONPATH=str(REPO)), timeout=60)
     assert out.returncode == 2
     assert len(out.stderr.strip().splitlines()) == 1 and "--guidance" in out.stderr
+
+
+def test_best_by_metric_names_the_lowest_and_the_runner_up():
+    from campaigns.guidance_comparison import best_by_metric
+
+    def row(law, cte, share, time):
+        return {"law": law, "wind_mps": 5.0, "cte_rms_m": cte, "cte_max_m": None,
+                "overshoot_m": None, "mission_time_s": time, "battery_used_pct": None,
+                "fallback_share": share}
+
+    rows = [row("paper", 4.0, 0.0, 300.0), row("l1", 1.0, 0.0, 200.0),
+            row("npfg", 2.0, 0.0, None)]
+    best = {b["metric"]: b for b in best_by_metric(rows)}
+    assert set(best) == {"cte_rms_m", "mission_time_s", "fallback_share"}
+    cte = best["cte_rms_m"]
+    assert (cte["best"], cte["value"], cte["next"], cte["next_value"]) == ("l1", 1.0, "npfg",
+                                                                           2.0)
+    assert (cte["margin"], cte["ratio"]) == (1.0, 2.0)
+    time = best["mission_time_s"]  # npfg has no completed run: two laws compared
+    assert (time["best"], time["next"], time["margin"]) == ("l1", "paper", 100.0)
+    share = best["fallback_share"]  # all zero: a tie, no runner-up, no ratio
+    assert share["best"] == "l1 = npfg = paper" and share["next"] is None
+    assert share["margin"] is None and share["ratio"] is None
