@@ -217,3 +217,19 @@ def test_best_by_metric_names_the_lowest_and_the_runner_up():
     share = best["fallback_share"]  # all zero: a tie, no runner-up, no ratio
     assert share["best"] == "l1 = npfg = paper" and share["next"] is None
     assert share["margin"] is None and share["ratio"] is None
+
+
+def test_guidance_table_script(comparison, tmp_path):
+    _, out, _ = comparison
+    script = REPO / "scripts" / "guidance_table.py"
+    done = subprocess.run([sys.executable, str(script), str(out), str(out)], capture_output=True,
+                          text=True, env=dict(os.environ, PYTHONPATH=str(REPO)), timeout=120)
+    assert done.returncode == 0, done.stderr
+    rows = json.loads((out / "guidance.json").read_text())
+    lines = done.stdout.splitlines()
+    assert sum(line.startswith("| corner |") for line in lines) == 2 * len(rows)
+    assert any(line.startswith("| CTE RMS on straights [m] |") for line in lines)
+    bad = subprocess.run([sys.executable, str(script), str(tmp_path)], capture_output=True,
+                         text=True, env=dict(os.environ, PYTHONPATH=str(REPO)), timeout=120)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+    assert "guidance.json" in bad.stderr
