@@ -87,6 +87,15 @@ class Navigator:
         """Waypoints reached so far (the mission guidance's)."""
         return self.guidance.reach_events
 
+    @property
+    def bank_ref_rad(self) -> float | None:
+        """The bank reference of a mission guidance that gives its own (the path-following
+        laws of :mod:`guidance.laws`) while it flies (``AUTO``); None when the heading loop
+        makes ``phi_ref`` (the paper's guidance, and every circle)."""
+        if self.mode is FlightMode.AUTO:
+            return getattr(self.guidance, "bank_ref_rad", None)
+        return None
+
     def update(self, nav) -> GuidanceReference:
         """One guidance period in the present mode; a stop requested by :meth:`stop`
         gives a reference in phase ``DONE``, which ends the flight."""
@@ -148,6 +157,9 @@ class Navigator:
                                 clockwise=clockwise)
         loiter.start(self.last_reference, self._wind())
         if self.mode is FlightMode.AUTO:
+            bank = self.bank_ref_rad
+            if bank is not None:  # the heading loop takes over from the law's bank
+                self.heading.reset(bank)
             self._resume_target = self.guidance.target
         self.loiter, self.mode = loiter, mode
 
@@ -207,7 +219,13 @@ class Navigator:
             target = self.target
         if not 0 <= target < len(self.guidance.points):
             raise IndexError(f"waypoint {target} is not in 0..{len(self.guidance.points) - 1}")
-        self.guidance.resume(nav, target, self.last_reference, self._wind())
+        if hasattr(self.guidance, "bank_ref_rad"):  # a law with its own bank: after a
+            # circle it starts from the heading loop's, in AUTO it keeps its own
+            self.guidance.resume(nav, target, self.last_reference, self._wind(),
+                                 bank_rad=None if self.mode is FlightMode.AUTO
+                                 else self.heading.phi_ref_rad)
+        else:
+            self.guidance.resume(nav, target, self.last_reference, self._wind())
         self.mode, self.loiter, self._resume_target = FlightMode.AUTO, None, None
 
     def set_target(self, target: int) -> None:

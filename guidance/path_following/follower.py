@@ -33,8 +33,14 @@ Phases, for the metrics (the CTE counts on straights): ``approach`` to the first
 ``turn`` from each switch until the ground course is within ``turn_exit_tolerance_deg`` of
 the leg's course (the paper's rule for a turn without a plan); ``straight`` after that;
 ``done`` after the last waypoint, holding the last leg's line. The wind estimate, which
-NPFG needs, is the paper guidance's: ground velocity less air velocity, filtered with
-``wind_filter_time_constant_s``.
+NPFG needs, is the paper guidance's quantity, ground velocity less air velocity, through a
+first-order filter of time constant ``wind_filter_time_constant_s`` (discretised exactly,
+``alpha = 1 - exp(-dt / tau)``).
+
+In a flight a ground station commands (:class:`campaigns.flight_modes.Navigator`) the law
+flies the mission (``AUTO``) and the loiter guidance with the heading loop flies the
+circles: :meth:`resume`, :meth:`retune` and :meth:`check_settings` are the waypoint
+guidance's, and :attr:`bank_ref_rad` tells the SIL loop to fly this guidance's own bank.
 
 A waypoint that the law cannot reach (the aircraft orbits it, its turn radius larger than
 the acceptance radius) would hold the flight until its time cap: after the heading has
@@ -120,13 +126,7 @@ class PathFollowingGuidance:
         self.points = tuple(points)
         self.legs = tuple(legs)
         self.loop = loop
-        self._dt = settings.guidance_period_s
-        self._du = settings.airspeed_rate_limit_mps2 * self._dt
-        self._dh = settings.climb_rate_limit_mps * self._dt
-        self._bank_max = math.radians(settings.bank_limit_deg)
-        self._bank_step = math.radians(settings.bank_rate_limit_dps) * self._dt
-        self._exit_tol = math.radians(settings.turn_exit_tolerance_deg)
-        self._wind_alpha = 1.0 - math.exp(-self._dt / settings.wind_filter_time_constant_s)
+        self._configure(settings)
         self._max_turn_rad = 2.0 * math.pi * max_turns_per_waypoint
         self._started = False
         self._steps = 0
@@ -144,6 +144,87 @@ class PathFollowingGuidance:
         self.phi_ref_rad = 0.0
         self.last_command = None
         self.reach_events: list[ReachEvent] = []
+
+    def _configure(self, settings: GuidanceSettings) -> None:
+        """Cache the constants of the update as floats."""
+        self._dt = settings.guidance_period_s
+        self._du = settings.airspeed_rate_limit_mps2 * self._dt
+        self._dh = settings.climb_rate_limit_mps * self._dt
+        self._bank_max = math.radians(settings.bank_limit_deg)
+        self._bank_step = math.radians(settings.bank_rate_limit_dps) * self._dt
+        self._exit_tol = math.radians(settings.turn_exit_tolerance_deg)
+        self._wind_alpha = 1.0 - math.exp(-self._dt / settings.wind_filter_time_constant_s)
+
+    def check_settings(self, settings: GuidanceSettings) -> None:
+        """Raise ValueError if this flight cannot take ``settings``: the guidance period
+        changes, or a leg is shorter than the new proximity radius."""
+        if settings.guidance_period_s != self.settings.guidance_period_s:
+            raise ValueError(f"guidance_period_s cannot change in flight "
+                             f"({self.settings.guidance_period_s} s)")
+        for leg_index, leg in enumerate(self.legs):
+            if leg.length_m < settings.proximity_radius_m - LEG_TOLERANCE_M:
+                after = (leg_index + 1) % len(self.points)
+                raise ValueError(
+                    f"leg from waypoint {leg_index} to waypoint {after} is {leg.length_m:.1f} m, "
+                    f"shorter than the {settings.proximity_radius_m} m proximity radius")
+
+    def retune(self, settings: GuidanceSettings) -> None:
+        """Fly with ``settings`` from the next :meth:`update` on (a parameter changed in
+        flight), keeping the target, the leg, the references and the wind estimate; L1's
+        ``WP_RADIUS`` follows the proximity radius.
+
+        Raises
+        ------
+        ValueError
+            As :meth:`check_settings`; nothing is changed then.
+        """
+        self.check_settings(settings)
+        self.settings = settings
+        self._configure(settings)
+        if hasattr(self.law, "waypoint_radius_m"):
+            self.law.waypoint_radius_m = float(settings.proximity_radius_m)
+
+    def resume(self, nav, target: int, reference: GuidanceReference | None = None,
+               wind_mps: tuple[float, float] | None = None,
+               bank_rad: float | None = None) -> None:
+        """Fly from where the aircraft is straight to waypoint ``target``, then on along the
+        mission (after a loiter, or a jump to a waypoint), as the first approach is flown.
+
+        ``reference`` (the guidance flown until now) carries the airspeed and altitude
+        references over, ``wind_mps`` the wind estimate, ``bank_rad`` the bank reference
+        (the heading loop's, after a circle), so the autopilot sees no jump; reach events
+        and laps are kept.
+
+        Raises
+        ------
+        IndexError
+            ``target`` is not a waypoint index.
+        """
+        if not 0 <= target < len(self.points):
+            raise IndexError(f"waypoint {target} is not in 0..{len(self.points) - 1}")
+        self._started = True
+        if reference is not None:
+            self._u_ref, self._h_ref = reference.u_ref_mps, reference.h_ref_m
+        else:
+            self._u_ref, self._h_ref = self.settings.airspeed_mps, float(nav.altitude_m)
+        if wind_mps is not None:
+            self._wind_north, self._wind_east = float(wind_mps[0]), float(wind_mps[1])
+        if bank_rad is not None:
+            self.phi_ref_rad = float(bank_rad)
+        self._phase = Phase.APPROACH
+        self._target, self._leg_index = target, -1
+        self._turned, self._direct = 0.0, False
+        point = self.points[target]
+        if math.hypot(point[0] - nav.north_m, point[1] - nav.east_m) > 0.0:
+            self._leg = Leg(nav.north_m, nav.east_m, point[0], point[1])
+        elif target > 0:
+            self._leg = self.legs[target - 1]
+        # inside its acceptance already: reached at the next update
+
+    @property
+    def target(self) -> int:
+        """Index of the waypoint flown to (the last one once the mission is done)."""
+        return self._target
 
     @property
     def phase(self) -> Phase:

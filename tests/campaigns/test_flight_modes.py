@@ -167,3 +167,69 @@ def test_commands_need_a_flight():
     navigator = Navigator(WaypointGuidance(SQUARE), HeadingLoop(SETTINGS))
     with pytest.raises(RuntimeError, match="not started"):
         navigator.return_home()
+
+
+class LawFlight(Flight):
+    """The kinematic aircraft flown by a navigator over an L1 or NPFG mission guidance, the
+    bank chosen as the SIL loop chooses it: the law's own in AUTO, the heading loop's on
+    the circles."""
+
+    def __init__(self, law, settings=SETTINGS):
+        from guidance.laws import make_guidance
+
+        self.guidance = make_guidance(law, SQUARE, settings)
+        self.heading = HeadingLoop(settings)
+        self.steer = Navigator(self.guidance, self.heading)
+        self.aircraft = KinematicAircraft(300.0, 0.0, 100.0, math.pi / 2)
+        self.references, self.track, self.banks, self.modes = [], [], [], []
+
+    def fly(self, seconds):
+        for _ in range(round(seconds / 0.1)):
+            nav = self.aircraft.nav_state()
+            ref = self.steer.update(nav)
+            phi = self.steer.bank_ref_rad
+            if phi is None:
+                phi = self.heading.update(ref.psi_ref_rad, nav.heading_rad,
+                                          ref.turn_rate_ref_radps)
+            self.aircraft.advance(phi, ref.h_ref_m, 0.1)
+            self.references.append(ref)
+            self.track.append((self.aircraft.north_m, self.aircraft.east_m))
+            self.banks.append(phi)
+            self.modes.append(self.steer.mode)
+            if ref.done:
+                break
+        return self
+
+
+@pytest.mark.parametrize("law", ["l1", "npfg"])
+def test_a_path_following_law_flies_auto_and_the_loiter_guidance_the_circles(law):
+    flight = LawFlight(law).fly(40.0)
+    navigator = flight.steer
+    assert navigator.bank_ref_rad == flight.guidance.phi_ref_rad  # AUTO: the law's bank
+    target = navigator.target
+    navigator.return_home()
+    assert navigator.bank_ref_rad is None  # the circle: the heading loop's
+    flight.fly(150.0)
+    circling = flight.distances_from(0.0, 0.0, 60.0)
+    assert np.max(np.abs(circling - DEFAULT_LOITER_RADIUS_M)) < 2.0
+    navigator.resume()
+    assert navigator.mode is FlightMode.AUTO and navigator.target == target
+    flight.fly(400.0)
+    assert [e.waypoint for e in navigator.reach_events] == [0, 1, 2, 3]
+    assert flight.references[-1].done
+    # no jump of the bank reference where the modes change hands
+    step = math.radians(SETTINGS.bank_rate_limit_dps) * SETTINGS.guidance_period_s
+    assert np.max(np.abs(np.diff(flight.banks))) <= step + 1e-9
+    assert FlightMode.RTL in flight.modes
+
+
+def test_a_path_following_law_takes_settings_changed_in_flight():
+    flight = LawFlight("l1").fly(10.0)
+    flight.steer.retune(GuidanceSettings(proximity_radius_m=35.0))
+    assert flight.guidance.law.waypoint_radius_m == 35.0
+    with pytest.raises(ValueError, match="proximity radius"):
+        flight.steer.retune(GuidanceSettings(proximity_radius_m=450.0,
+                                             max_acceptable_cte_m=2.0))
+    with pytest.raises(ValueError, match="guidance_period_s"):
+        flight.steer.retune(GuidanceSettings(guidance_period_s=0.2))
+    assert flight.guidance.law.waypoint_radius_m == 35.0

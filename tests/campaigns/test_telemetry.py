@@ -338,6 +338,16 @@ def test_no_ground_station_listening(short_mission):
     assert "flight ended (time limit 15 s): 15.0 s" in out
 
 
+@pytest.mark.parametrize("law", ["l1", "npfg"])
+def test_the_vehicle_flies_a_path_following_law(short_mission, law):
+    port = free_udp_port()  # nobody there
+    vehicle = start_vehicle(f"udpout:127.0.0.1:{port}", "--scenario", str(short_mission),
+                            "--speedup", "1000", "--max-sim-time", "15", "--guidance", law)
+    code, out, err = finish(vehicle)
+    assert code == 0, err
+    assert "flight ended (time limit 15 s): 15.0 s" in out
+
+
 @pytest.mark.parametrize("scheme", ["udp", "tcp"])
 def test_a_ground_station_that_goes_away_does_not_slow_the_flight(short_mission, scheme):
     port = free_udp_port()
