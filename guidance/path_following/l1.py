@@ -41,11 +41,11 @@ its loiter controller and its turn-angle-dependent waypoint radius.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
-from guidance.path_following.state import LateralCommand, VehicleState
+from guidance.path_following.state import (LateralCommand, VehicleState,
+                                           check_period_and_damping)
 from guidance.settings import SettingsError
 
 __all__ = ["L1Law", "L1Settings", "l1_distance_m", "l1_lateral_acceleration"]
@@ -74,15 +74,7 @@ class L1Settings:
     max_intercept_deg: float = 45.0
 
     def __post_init__(self) -> None:
-        for field in dataclasses.fields(self):
-            value = getattr(self, field.name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not (
-                    math.isfinite(value)):
-                raise SettingsError(f"{field.name}: expected a finite number, got {value!r}")
-        if not self.period_s > 0:
-            raise SettingsError(f"period_s: expected a value > 0, got {self.period_s!r}")
-        if not 0 < self.damping <= 1.5:
-            raise SettingsError(f"damping: expected 0 < value <= 1.5, got {self.damping!r}")
+        check_period_and_damping(self)
         if not 0 < self.max_intercept_deg < 90:
             raise SettingsError(
                 f"max_intercept_deg: expected 0 < value < 90, got {self.max_intercept_deg!r}")

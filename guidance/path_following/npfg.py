@@ -64,11 +64,11 @@ cruise airspeed for every law, so the autopilot is given the same ``u_ref``.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
-from guidance.path_following.state import LateralCommand, VehicleState
+from guidance.path_following.state import (LateralCommand, VehicleState,
+                                           check_period_and_damping)
 from guidance.settings import SettingsError
 
 __all__ = ["NPFGLaw", "NPFGSettings", "bearing_feasibility", "look_ahead_angle_rad",
@@ -101,15 +101,7 @@ class NPFGSettings:
     airspeed_buffer_mps: float = 1.5
 
     def __post_init__(self) -> None:
-        for field in dataclasses.fields(self):
-            value = getattr(self, field.name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not (
-                    math.isfinite(value)):
-                raise SettingsError(f"{field.name}: expected a finite number, got {value!r}")
-        if not self.period_s > 0:
-            raise SettingsError(f"period_s: expected a value > 0, got {self.period_s!r}")
-        if not 0 < self.damping <= 1.5:
-            raise SettingsError(f"damping: expected 0 < value <= 1.5, got {self.damping!r}")
+        check_period_and_damping(self)
         if not 0 < self.switch_distance_multiplier <= 1:
             raise SettingsError("switch_distance_multiplier: expected 0 < value <= 1, got "
                                 f"{self.switch_distance_multiplier!r}")

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
-__all__ = ["LateralCommand", "PathFollowingLaw", "VehicleState"]
+__all__ = ["LateralCommand", "PathFollowingLaw", "VehicleState", "check_period_and_damping"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,3 +78,22 @@ class PathFollowingLaw(Protocol):
     def command(self, path, state: VehicleState) -> LateralCommand:
         """The lateral acceleration demand on ``path`` (a LinePath or CirclePath)."""
         ...
+
+
+def check_period_and_damping(settings) -> None:
+    """The checks both laws' settings share: every field a finite number, ``period_s > 0``,
+    ``0 < damping <= 1.5`` (raises :class:`~guidance.settings.SettingsError`)."""
+    import dataclasses
+    import math
+
+    from guidance.settings import SettingsError
+
+    for field in dataclasses.fields(settings):
+        value = getattr(settings, field.name)
+        if isinstance(value, bool) or not isinstance(value, int | float) or not (
+                math.isfinite(value)):
+            raise SettingsError(f"{field.name}: expected a finite number, got {value!r}")
+    if not settings.period_s > 0:
+        raise SettingsError(f"period_s: expected a value > 0, got {settings.period_s!r}")
+    if not 0 < settings.damping <= 1.5:
+        raise SettingsError(f"damping: expected 0 < value <= 1.5, got {settings.damping!r}")
