@@ -140,8 +140,9 @@ def test_streams_the_messages_at_their_rates(short_mission):
     vehicle = start_vehicle(f"udpout:127.0.0.1:{port}", "--scenario", str(short_mission),
                             "--speedup", "20", "--max-sim-time", "30")
     try:
-        gcs.pump(60.0, until=lambda m: m.get_type() == "ATTITUDE" and m.time_boot_ms >= 29000)
-        # ask for the mission while it flies: home first, then the waypoints
+        # ask for the mission while it flies (20 s of flight, 1 s of wall time, still ahead:
+        # asked at 29 s the flight could end first on a fast machine): home, then waypoints
+        gcs.pump(60.0, until=lambda m: m.get_type() == "ATTITUDE" and m.time_boot_ms >= 10000)
         gcs.send("mission_request_list", 1, 1, mavlink.MAV_MISSION_TYPE_MISSION)
         count = gcs.wait("MISSION_COUNT", 10.0)
         assert count.count == 4
@@ -307,7 +308,7 @@ def test_a_failed_flight_does_not_end_the_vehicle():
     port = free_udp_port()
     gcs = GroundStation(port)
     vehicle = start_vehicle(f"udpout:127.0.0.1:{port}", "--speedup", "20", "--missions", "1",
-                            "--wait-timeout", "60", "--max-sim-time", "6",
+                            "--wait-timeout", "60", "--max-sim-time", "20",
                             "--inject-divergence", "--no-home-item")
     try:
         gcs.wait("HEARTBEAT", 60.0)
@@ -326,7 +327,7 @@ def test_a_failed_flight_does_not_end_the_vehicle():
         gcs.close()
     assert code == 0, err
     assert "flight failed" in err and "Traceback" not in err
-    assert "flight ended (time limit 6 s): 6.0 s" in out
+    assert "flight ended (time limit 20 s): 20.0 s" in out
 
 
 def test_no_ground_station_listening(short_mission):
