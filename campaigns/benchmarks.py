@@ -18,6 +18,7 @@ The lead's ``scripts/benchmark.py`` calls this and prints the dict.
 from __future__ import annotations
 
 import io
+import os
 import tempfile
 import time
 from dataclasses import replace
@@ -104,7 +105,11 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
         "sil_over_bare": sil_wall / bare,
         "mission_completed": bool(log["mission_done"][-1] > 0),
     }
-    if scaling_runs > 0:
+    if scaling_runs > 0 and len(os.sched_getaffinity(0)) < 2:
+        # pinned to one core (taskset): two workers would share it, the figure would lie
+        result["scaling"] = {"skipped": "this process may use one core only (taskset?); "
+                                        "measure the scaling without it"}
+    elif scaling_runs > 0:
         from campaigns.runner import run_campaign
 
         campaign = replace(settings, runs=scaling_runs, max_sim_time_s=scaling_sim_time_s)
