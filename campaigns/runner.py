@@ -160,14 +160,6 @@ def _store(out_dir: Path, outcome: RunOutcome) -> dict:
     return outcome.record.to_dict()
 
 
-def _install_design(settings: CampaignSettings, design) -> None:
-    """Process-pool initializer: the main process's design, once per worker."""
-    if design is not None:
-        from campaigns import sil
-
-        sil.install_design(settings.controller, settings.controller_dt_s, design)
-
-
 def default_workers() -> int:
     """All cores this process may use."""
     try:
@@ -228,8 +220,10 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
                                                             telemetry)))
         else:
             n = min(workers or default_workers(), len(todo))
-            with ProcessPoolExecutor(max_workers=n, initializer=_install_design,
-                                     initargs=(settings, design)) as pool:
+            # each worker starts with the main process's design (sil is imported: todo)
+            with ProcessPoolExecutor(max_workers=n, initializer=sil.install_design,
+                                     initargs=(settings.controller, settings.controller_dt_s,
+                                               design)) as pool:
                 futures = {pool.submit(execute_run, settings, spec, fault, telemetry): spec
                            for spec in todo}
                 for future in as_completed(futures):

@@ -89,10 +89,14 @@ def time_cap_s(settings: CampaignSettings, spec: RunSpec, mission) -> float:
     return 2.0 * path_length_m(mission) / speed + 600.0
 
 
+def _design_key(controller: str, dt_s: float) -> tuple:
+    return controller, round(dt_s, 6)
+
+
 def design_for(controller: str, dt_s: float):
     """The offline design this process flies ``controller`` at ``dt_s`` with (None for the
     LQMPC, which has none); computed or read from the cache once per process."""
-    key = (controller, round(dt_s, 6))
+    key = _design_key(controller, dt_s)
     if key not in _DESIGNS:
         make_autopilot(controller, dt_s)
     return _DESIGNS[key]
@@ -101,14 +105,14 @@ def design_for(controller: str, dt_s: float):
 def install_design(controller: str, dt_s: float, design) -> None:
     """Use ``design`` for ``controller`` at ``dt_s`` in this process (a campaign's workers
     get the design its main process computed, so that no worker computes or reads it)."""
-    _DESIGNS[(controller, round(dt_s, 6))] = design
+    _DESIGNS[_design_key(controller, dt_s)] = design
 
 
 def make_autopilot(controller: str, dt_s: float):
     """A fresh autopilot (fresh solver state: a run never depends on the runs before it in
     the same worker); the offline design is loaded once per process, unless the campaign
     installed it (:func:`install_design`)."""
-    key = (controller, round(dt_s, 6))
+    key = _design_key(controller, dt_s)
     if key not in _DESIGNS:
         if controller == "smpc":
             from smpc_autopilot.design import design_smpc
@@ -184,7 +188,8 @@ def plant_settings_for(settings: CampaignSettings, spec: RunSpec, mission):
         latitude_deg=wp0.lat_deg, longitude_deg=wp0.lon_deg, altitude_m=wp0.altitude_m,
         airspeed_mps=NOMINAL_AIRSPEED_MPS * spec.speed_scale, heading_deg=heading,
         origin_latitude_deg=mission.home_lat_deg, origin_longitude_deg=mission.home_lon_deg,
-        origin_height_m=mission.home_altitude_m, mass_scale=spec.mass_scale, inertia_scale=spec.inertia_scale,
+        origin_height_m=mission.home_altitude_m, mass_scale=spec.mass_scale,
+        inertia_scale=spec.inertia_scale,
         wind=WindSettings(toward_deg=spec.wind_to_deg, intensity_mps=spec.wind_mps,
                           turbulence="milspec" if settings.turbulence_w20_mps > 0 else "none",
                           turbulence_wind_20ft_mps=settings.turbulence_w20_mps,
