@@ -6,7 +6,6 @@ clock runs 10 to 20 times simulated time)."""
 import math
 import os
 import shutil
-import socket
 import subprocess
 import sys
 import threading
@@ -19,18 +18,12 @@ os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil  # noqa: E402
 
 from guidance.mission_files import load_mission, mission_from_local, write_plan  # noqa: E402
+from .loopback import NORTH, east_deg_per_m, free_udp_port  # noqa: E402
 
 mavlink = mavutil.mavlink
 REPO = Path(__file__).resolve().parents[2]
 HOME = (45.4953, 9.7965, 300.0)
-NORTH = 1.0 / 111_132.0  # deg of latitude per metre, near enough at 45 deg
-EAST = NORTH / math.cos(math.radians(HOME[0]))
-
-
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+EAST = east_deg_per_m(HOME[0])
 
 
 def local(lat_e7, lon_e7):

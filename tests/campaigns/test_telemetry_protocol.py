@@ -17,16 +17,10 @@ from guidance.heading_loop import HeadingLoop
 from guidance.mission_files import mission_from_local
 from guidance.settings import GuidanceSettings
 from guidance.waypoints import NavState, WaypointGuidance
+from .loopback import NORTH, east_deg_per_m, free_udp_port
 
 HOME = (45.4953, 9.7965, 250.0)
-NORTH = 1.0 / 111_132.0  # deg of latitude per metre, near enough at 45 deg
-EAST = NORTH / math.cos(math.radians(HOME[0]))
-
-
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+EAST = east_deg_per_m(HOME[0])
 
 
 class Pair:
