@@ -25,13 +25,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-__all__ = ["WGS84_A_M", "WGS84_F", "LocalFrame", "ecef_to_geodetic", "geodetic_to_ecef"]
+__all__ = ["WGS84_A_M", "WGS84_F", "GRAVITY_MPS2", "LocalFrame", "ecef_to_geodetic",
+           "geodetic_to_ecef"]
 
 #: WGS-84 semi-major axis, m.
 WGS84_A_M = 6378137.0
 #: WGS-84 flattening.
 WGS84_F = 1.0 / 298.257223563
 _E2 = WGS84_F * (2.0 - WGS84_F)  # first eccentricity squared
+#: Standard gravity, m/s^2: every turn rate g tan(phi) / V of the project uses it.
+GRAVITY_MPS2 = 9.80665
 _B_M = WGS84_A_M * (1.0 - WGS84_F)  # semi-minor axis
 _EP2 = _E2 / (1.0 - _E2)  # second eccentricity squared
 

@@ -25,21 +25,16 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from .model import ModelScales, load_fdm
+from .model import NOMINAL_AIRSPEED_MPS, NOMINAL_ALTITUDE_M, ModelScales, load_fdm
 from .trim import TrimResult, evaluate_derivatives, level_state, trim_wings_level
 
 __all__ = [
     "DiscreteLinearModel",
     "LinearModels",
     "Mode",
-    "NOMINAL_AIRSPEED_MPS",
-    "NOMINAL_ALTITUDE_M",
     "linearize",
     "zero_order_hold",
 ]
-
-NOMINAL_AIRSPEED_MPS = 13.5
-NOMINAL_ALTITUDE_M = 100.0
 
 LONGITUDINAL_STATES = ("u", "alpha", "theta", "q", "h")
 LONGITUDINAL_STATE_UNITS = ("m/s", "rad", "rad", "rad/s", "m")

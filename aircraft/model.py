@@ -16,12 +16,18 @@ from pathlib import Path
 
 import jsbsim
 
-__all__ = ["AIRCRAFT_DIR", "MODEL_NAME", "ModelScales", "load_fdm"]
+__all__ = ["AIRCRAFT_DIR", "MODEL_NAME", "ModelScales", "load_fdm", "PLANT_DT_S",
+           "NOMINAL_AIRSPEED_MPS", "NOMINAL_ALTITUDE_M"]
 
 AIRCRAFT_DIR = Path(__file__).resolve().parent
 MODEL_NAME = "MH850"
 MODEL_DIR = AIRCRAFT_DIR / MODEL_NAME
+#: JSBSim integration step of the plant, s.
 PLANT_DT_S = 0.01
+#: The paper's operating point: trim airspeed, m/s, and altitude above home, m (every
+#: mission starts at h0 = 100 m; the runs scale the airspeed by their speed factor).
+NOMINAL_AIRSPEED_MPS = 13.5
+NOMINAL_ALTITUDE_M = 100.0
 
 # JSBSim prints a banner and notes on stdout for every new FGFDMExec unless silenced.
 jsbsim.FGJSBBase().debug_lvl = 0

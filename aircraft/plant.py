@@ -25,7 +25,7 @@ import numpy as np
 from . import properties as P
 from .battery import Battery, BatteryParameters
 from .earth import LocalFrame
-from .model import PLANT_DT_S, ModelScales, load_fdm
+from .model import NOMINAL_AIRSPEED_MPS, NOMINAL_ALTITUDE_M, PLANT_DT_S, ModelScales, load_fdm
 from .trim import TrimResult, level_state, set_rigid_body_state, settle_propeller, trim_wings_level
 from .wind import TURBULENCE_TYPES, WindSettings
 
@@ -69,8 +69,8 @@ class PlantSettings:
 
     latitude_deg: float = 45.0
     longitude_deg: float = 9.0
-    altitude_m: float = 100.0
-    airspeed_mps: float = 13.5
+    altitude_m: float = NOMINAL_ALTITUDE_M
+    airspeed_mps: float = NOMINAL_AIRSPEED_MPS
     heading_deg: float = 0.0
     origin_latitude_deg: float = math.nan
     origin_longitude_deg: float = math.nan

@@ -38,7 +38,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
-from .linear_models import NOMINAL_AIRSPEED_MPS, NOMINAL_ALTITUDE_M, DiscreteLinearModel, linearize
+from .linear_models import DiscreteLinearModel, linearize
+from .model import NOMINAL_AIRSPEED_MPS, NOMINAL_ALTITUDE_M
 from .model import ModelScales
 from .plant import Command, Plant, PlantSettings
 from .trim import TrimResult

@@ -27,6 +27,7 @@ from scipy.optimize import least_squares
 
 from . import properties as P
 from .battery import Battery, BatteryParameters
+from .model import NOMINAL_AIRSPEED_MPS, NOMINAL_ALTITUDE_M
 
 __all__ = [
     "RIGID_BODY_STATES",
@@ -38,7 +39,6 @@ __all__ = [
     "trim_wings_level",
 ]
 
-G_MPS2 = 9.80665
 # Rigid-body state used by trim and linearization, SI: body air velocity [m/s], body rates
 # [rad/s], Euler angles [rad], altitude above sea level [m].
 RIGID_BODY_STATES = ("u", "v", "w", "p", "q", "r", "phi", "theta", "h")
@@ -200,8 +200,8 @@ def level_state(airspeed_mps: float, altitude_m: float, alpha_rad: float) -> np.
                      0.0, 0.0, 0.0, 0.0, alpha_rad, altitude_m])
 
 
-def trim_wings_level(fdm: jsbsim.FGFDMExec, airspeed_mps: float = 13.5,
-                     altitude_m: float = 100.0,
+def trim_wings_level(fdm: jsbsim.FGFDMExec, airspeed_mps: float = NOMINAL_AIRSPEED_MPS,
+                     altitude_m: float = NOMINAL_ALTITUDE_M,
                      battery: BatteryParameters = BatteryParameters(),
                      tolerance: float = 1e-7) -> TrimResult:
     """Solve ``udot = wdot = qdot = 0`` for (alpha, elevator, throttle) in level flight.

@@ -12,7 +12,7 @@
   the kind columns get the three panels without marks.
 * ``battery_compute.png``: battery used and computational effort (wall time over simulated
   time, and autopilot time over simulated time) per run as scatter plots.
-* ``guarantee.png`` (when ``guarantee.json`` is there, :mod:`campaigns.violations`): per
+* ``guarantee.png`` (when ``guarantee.json`` is there, :mod:`campaigns.experiments.violations`): per
   Table III state, each run's share of samples outside the box as bars, with epsilon, the
   pooled share and its Clopper-Pearson upper bound as lines.
 """
@@ -29,8 +29,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-from campaigns.flight_log import FlightLog, read_log  # noqa: E402
-from campaigns.loop_steps import KIND_CODES  # noqa: E402
+from campaigns.sil.flight_log import FlightLog, read_log  # noqa: E402
+from campaigns.sil.loop_steps import KIND_CODES  # noqa: E402
 
 from campaigns.records import run_paths  # noqa: E402
 from campaigns.settings import LOG_DT_S, CampaignSettings  # noqa: E402
@@ -225,7 +225,7 @@ def _battery_compute(out_dir: Path, settings, path: Path) -> None:
 def guarantee_figure(result: dict, path: str | Path) -> Path:
     """Per-run shares of samples outside Table III's box, one panel per state, with epsilon
     (red dashed), the pooled share (blue) and its one-sided Clopper-Pearson upper bound
-    (blue dotted); ``result`` is :func:`campaigns.violations.check_guarantee`'s."""
+    (blue dotted); ``result`` is :func:`campaigns.experiments.violations.check_guarantee`'s."""
     states = list(result["states"])
     cols = 3
     rows = -(-len(states) // cols)

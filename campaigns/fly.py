@@ -21,7 +21,7 @@ import argparse
 import math
 import sys
 
-from aircraft.cli import OneLineParser, fail, positive_float
+from campaigns.cli import OneLineParser, fail, positive_float
 from guidance.laws import GUIDANCE_LAWS
 
 __all__ = ["build_parser", "main"]
@@ -74,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     speedup = 1.0 if args.realtime else args.speedup
 
     from campaigns.scenarios import ScenarioError, resolve_scenario
-    from campaigns.sil import mission_for
+    from campaigns.sil.loop import mission_for
     from campaigns.telemetry.vehicle import DEFAULT_FLIGHT_LIMIT_S, Vehicle, VehicleOptions
     from guidance.mission_files import MissionFileError
 

@@ -31,7 +31,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from campaigns.flight_log import FlightLog
+from campaigns.sil.flight_log import FlightLog
 
 __all__ = ["DEVIATION_BOUNDS", "REFERENCE_BOUNDS", "STRAIGHT_PHASE", "RunMetrics",
            "compute_metrics", "planned_turn_rad", "extra_heading_turns"]

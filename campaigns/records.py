@@ -3,7 +3,7 @@
 A run's record holds its drawn parameters, its status (``completed`` or ``failed`` with a
 ``reason``), its wall time, the metrics of its log and the facts of its flight, among them
 ``loop_steps``: every autopilot step of each loop counted by what served it
-(:mod:`campaigns.loop_steps`),
+(:mod:`campaigns.sil.loop_steps`),
 ``{"longitudinal": {"hard": N, "soft": N, "feedback": N}, "lateral": {...}}``. A failed run
 has the counts of the steps it flew before it failed (all zero when no autopilot flew);
 ``null`` when they are not known (its worker died, or the record predates the count). The
@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from campaigns.flight_log import atomic_write_text
-from campaigns import loop_steps
+from campaigns.sil.flight_log import atomic_write_text
+from campaigns.sil import loop_steps
 from campaigns.metrics import DEVIATION_BOUNDS, REFERENCE_BOUNDS, RunMetrics
 from campaigns.montecarlo import RunSpec
 from campaigns.settings import CampaignSettings
@@ -64,7 +64,7 @@ class RunRecord:
         Metrics of the log (of the part flown, for a failed run); None if nothing was flown.
     extra : dict
         Facts of the flight written at the record's top level (``loop_steps``, trim, time
-        cap; see :class:`campaigns.sil.Flight`).
+        cap; see :class:`campaigns.sil.loop.Flight`).
     """
 
     spec: RunSpec

@@ -2,7 +2,8 @@
 
 Writes ``OUT/campaign.toml`` (the settings), ``OUT/runs/run_NNN.csv`` (10 Hz log) and
 ``run_NNN.json`` (drawn parameters, status, metrics) per run, ``OUT/summary.json``,
-``OUT/guarantee.json`` (the chance-constraint check of :mod:`campaigns.violations`, when a
+``OUT/guarantee.json`` (the chance-constraint check of
+:mod:`campaigns.experiments.violations`, when a
 run completed) and ``OUT/figures/*.png``. Rerunning with the same ``--out`` skips the runs
 already complete.
 
@@ -26,8 +27,8 @@ PROG = "campaigns.run"
 _MAVLINK_SCHEMES = ("udpout:", "udpin:", "udp:", "udpbcast:", "tcp:", "tcpin:")
 
 
-from aircraft.cli import RaisingParser as _Parser  # noqa: E402
-from aircraft.cli import UsageError  # noqa: E402,F401 - raised for bad input, exit 2
+from campaigns.cli import RaisingParser as _Parser  # noqa: E402
+from campaigns.cli import UsageError  # noqa: E402,F401 - raised for bad input, exit 2
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -199,7 +200,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
 
-    from campaigns.flight_log import atomic_write_text
+    from campaigns.sil.flight_log import atomic_write_text
     from campaigns.runner import FaultInjection, TelemetryRequest, run_campaign
 
     try:
@@ -223,7 +224,7 @@ def main(argv: list[str] | None = None) -> int:
             client.close()
     agg = result.summary["aggregate"]
     if agg["completed"]:
-        from campaigns.violations import GuaranteeInputError, write_guarantee
+        from campaigns.experiments.violations import GuaranteeInputError, write_guarantee
 
         try:
             print(f"{PROG}: wrote {write_guarantee(out)}", file=sys.stderr)
@@ -235,7 +236,7 @@ def main(argv: list[str] | None = None) -> int:
         for path in campaign_figures(out, settings):
             print(f"{PROG}: wrote {path}", file=sys.stderr)
     if agg["completed"]:
-        from campaigns.loop_steps import describe_shares
+        from campaigns.sil.loop_steps import describe_shares
 
         print(f"{PROG}: {describe_shares(agg['loop_step_shares'])}", file=sys.stderr)
     print(f"{PROG}: {agg['completed']}/{agg['runs']} runs completed "

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from campaigns.flight_log import COLUMNS, FlightLog
+from campaigns.sil.flight_log import COLUMNS, FlightLog
 from campaigns.metrics import compute_metrics
 from campaigns.montecarlo import RunSpec, draw_runs
 from campaigns.progress import Progress
@@ -61,8 +61,8 @@ CAMPAIGN_READ_ONLY = "campaign run: the flight is fixed by the campaign settings
 def _telemetry_observer(settings: CampaignSettings, spec: RunSpec, request: TelemetryRequest):
     """(observer, link) for the SIL loop's 10 Hz hook and navigator hook, serving run
     ``spec.index`` as system ``spec.index + 1``."""
-    from campaigns import sil
-    from campaigns.flight_modes import DEFAULT_LOITER_RADIUS_M
+    from campaigns.sil import loop as sil
+    from campaigns.sil.flight_modes import DEFAULT_LOITER_RADIUS_M
     from campaigns.telemetry import ParameterTable, VehicleLink, url_for_run
     from campaigns.telemetry.observer import TelemetryObserver
 
@@ -90,7 +90,7 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
     """Fly one run in this process; any exception becomes a failed record with its reason.
     With ``telemetry``, the run is streamed over MAVLink while it flies. ``design`` is the
     campaign's offline design, shipped by the main process (None: this process loads it)."""
-    from campaigns import sil
+    from campaigns.sil import loop as sil
 
     if design is not None:
         sil.install_design(settings.controller, settings.controller_dt_s, design)
@@ -131,7 +131,7 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
 
 def _planned_turn(settings: CampaignSettings) -> float:
     """The mission's planned turning, rad (:func:`campaigns.metrics.planned_turn_rad`)."""
-    from campaigns import sil
+    from campaigns.sil import loop as sil
     from campaigns.metrics import planned_turn_rad
 
     wps = sil.mission_for(settings.mission_path).waypoints
@@ -199,7 +199,7 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
     todo = [spec for spec in specs if spec.index not in done]
     design = None
     if todo:
-        from campaigns import sil
+        from campaigns.sil import loop as sil
 
         design = sil.prepare(settings)  # computed once here, shipped to every worker
     progress = Progress(settings.runs, skipped=len(done), stream=progress_stream)

@@ -82,7 +82,7 @@ class CampaignSettings:
         simulated time; such a run is complete with ``mission_completed = false``.
     known_mass_scale : bool
         The operator weighs the aircraft: the SMPC's trim is scheduled at the run's true
-        mass (``campaigns.sil.trim_schedule_at_mass``) instead of the nominal one, and the
+        mass (``campaigns.sil.loop.trim_schedule_at_mass``) instead of the nominal one, and the
         disturbance observer estimates only what remains. Off by default: the autopilot
         is told nothing of the run's mass.
     guidance : str

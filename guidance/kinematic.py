@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aircraft.model import NOMINAL_AIRSPEED_MPS
 from guidance.laws import make_guidance
 from guidance.settings import GRAVITY_MPS2, GuidanceSettings
 from guidance.waypoints import NavState, Phase, ReachEvent
@@ -50,7 +51,7 @@ class KinematicAircraft:
                  "wind_north_mps", "wind_east_mps", "step_s", "_decay", "_turn_gain")
 
     def __init__(self, north_m: float = 0.0, east_m: float = 0.0, altitude_m: float = 100.0,
-                 heading_rad: float = 0.0, *, airspeed_mps: float = 13.5,
+                 heading_rad: float = 0.0, *, airspeed_mps: float = NOMINAL_AIRSPEED_MPS,
                  roll_time_constant_s: float = 0.3, wind_north_mps: float = 0.0,
                  wind_east_mps: float = 0.0, step_s: float = 0.01) -> None:
         self.north_m, self.east_m, self.altitude_m = north_m, east_m, altitude_m

@@ -17,23 +17,21 @@ from __future__ import annotations
 import json
 import os
 import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from aircraft.cli import OneLineParser  # noqa: E402
+from campaigns.cli import OneLineParser
 
 SECTIONS = ("plant", "smpc", "sil")
 
 
 def _section(name: str, args) -> dict:
     if name == "plant":
-        from aircraft.benchmarks import run_benchmarks
+        from bench_plant import run_benchmarks
         return run_benchmarks(steps=args.steps)
     if name == "smpc":
-        from smpc_autopilot.benchmarks import run_benchmarks
+        from bench_smpc import run_benchmarks
         return run_benchmarks()
-    from campaigns.benchmarks import run_benchmarks
+    from bench_sil import run_benchmarks
     return run_benchmarks(sim_time_s=args.sil_sim_time, scaling_runs=args.scaling_runs,
                           scaling_sim_time_s=args.scaling_sim_time)
 

@@ -18,9 +18,8 @@ import json
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from aircraft.cli import RaisingParser, UsageError  # noqa: E402
+from campaigns.cli import RaisingParser, UsageError
 
 STATES = ("du_mps", "dalpha_rad", "dtheta_rad", "dq_radps", "dh_m", "dv_mps", "dp_radps",
           "dr_radps", "dphi_rad")

@@ -1,10 +1,10 @@
 """CI flight-regression check: fly the reference campaigns again and compare.
 
 For every reference campaign in ``tests/reference/<name>/`` (see
-``campaigns/compare_references.py``), fly ``python -m campaigns.run --config`` with the
+``scripts/reference_flights.py``), fly ``python -m campaigns.run --config`` with the
 reference's own settings (its mission file taken from ``tests/reference/missions/``) into a
 temporary folder, then compare with ``python -m campaigns.compare REF NEW`` and the default
-tolerances (``campaigns/tolerances.toml``) or ``--tolerances FILE``. Prints each
+tolerances (``campaigns/compare/tolerances.toml``) or ``--tolerances FILE``. Prints each
 comparison's table and a last line with the verdict per mission.
 
 Exit status: 0 every mission within tolerance, 1 some mission out of tolerance (a run that
@@ -26,16 +26,16 @@ import tempfile
 import time
 from pathlib import Path
 
-from campaigns import compare
-from campaigns.compare_references import (REFERENCE_DIR, fly_campaign, reference_folders,
-                                          settings_for_checkout, write_config)
+from campaigns.compare import cli as compare
+from reference_flights import (REFERENCE_DIR, fly_campaign, reference_folders,
+                               settings_for_checkout, write_config)
 from campaigns.settings import SettingsError
 
 PROG = "ci_flight_regression.py"
 
 
-from aircraft.cli import RaisingParser as _Parser  # noqa: E402
-from aircraft.cli import UsageError  # noqa: E402,F401 - raised for bad input, exit 2
+from campaigns.cli import RaisingParser as _Parser
+from campaigns.cli import UsageError  # noqa: F401 - raised for bad input, exit 2
 
 
 def _parse(argv):
@@ -45,7 +45,7 @@ def _parse(argv):
     p.add_argument("--only", default=None, metavar="NAMES", help="comma-separated missions")
     p.add_argument("--workers", type=int, default=2, help="worker processes per campaign")
     p.add_argument("--tolerances", metavar="FILE", default=None,
-                   help="tolerances TOML (default campaigns/tolerances.toml)")
+                   help="tolerances TOML (default campaigns/compare/tolerances.toml)")
     p.add_argument("--report", metavar="DIR", default=None,
                    help="write DIR/<mission>/report.md and figures")
     p.add_argument("--keep", metavar="DIR", default=None,

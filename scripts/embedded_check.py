@@ -6,7 +6,7 @@ only the host check runs, and the AVR figures are reported as skipped).
     python scripts/embedded_check.py [--settings TOML] [--mission paddy] [--sim-time-s 60]
         [--seed 7] [--avr-steps 40] [--out DIR] [--tolerance 1e-4] [--json]
 
-1. generates the C for the design (``python -m smpc_autopilot.codegen``'s files) in DIR;
+1. generates the C for the design (``python scripts/codegen_smpc.py``'s files) in DIR;
 2. flies a short SIL flight and records every loop step (x, r, u_trim);
 3. host: the C (single precision, ctypes) against ``LoopController.regulate`` (double, piqp)
    on every recorded step, in order;
@@ -24,15 +24,13 @@ step's commands agree within ``--tolerance`` and the AVR figures fit the chip, 1
 from __future__ import annotations
 
 import json
-import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from aircraft.cli import OneLineParser, fail  # noqa: E402
+from campaigns.cli import OneLineParser, fail
 
 
 def _parser() -> OneLineParser:
@@ -52,6 +50,43 @@ def _parser() -> OneLineParser:
     return p
 
 
+def record_flight(mission: str = "paddy", sim_time_s: float = 60.0, seed: int = 7
+                  ):
+    """Fly ``mission`` (a scenario name or a mission file) for ``sim_time_s`` with the first
+    run of a campaign seeded ``seed`` and record every SMPC loop step: the states, references
+    and reference inputs of :class:`smpc_autopilot.embedded.FlightSteps`."""
+    from campaigns.montecarlo import draw_runs
+    from campaigns.scenarios import resolve_scenario
+    from campaigns.settings import CampaignSettings
+    from campaigns.sil import loop as sil
+    from smpc_autopilot import embedded as emb
+
+    plan = resolve_scenario(mission).path
+    settings = CampaignSettings(scenario=mission, mission_path=str(plan), runs=1, seed=seed,
+                                max_sim_time_s=float(sim_time_s))
+    spec = draw_runs(settings)[0]
+    rows = {name: {"x": [], "r": [], "u_trim": [], "kind": []} for name in emb.LOOP_NAMES}
+
+    def observe(state, reference, out, phi_ref):
+        if out is None:
+            return
+        cmd = out.command
+        for name, x, rec, u in (("longitudinal", state.longitudinal, out.longitudinal,
+                                 (cmd.throttle, cmd.elevator)),
+                                ("lateral", state.lateral, out.lateral, (cmd.aileron,))):
+            x = np.asarray(x, float)
+            r = rows[name]
+            r["x"].append(x)
+            r["r"].append(x - np.asarray(rec.dx_qp, float))
+            r["u_trim"].append(np.asarray(u, float) - np.asarray(rec.du, float))
+            r["kind"].append(emb.KIND_CODES[rec.fallback_kind])
+
+    sil.fly(settings, spec, observer=observe)
+    loops = {name: {k: np.array(v) for k, v in r.items()} for name, r in rows.items()}
+    return emb.FlightSteps(loops=loops, mission=mission, sim_time_s=float(sim_time_s), seed=seed)
+
+
+
 def check(args) -> dict:
     from smpc_autopilot import embedded as emb
     from smpc_autopilot.codegen import CodegenSettings, generate
@@ -65,7 +100,7 @@ def check(args) -> dict:
     design = design_smpc(settings)
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="mh850_c_"))
     manifest = generate(design, out, cs)
-    steps = emb.record_flight(args.mission, args.sim_time_s, args.seed)
+    steps = record_flight(args.mission, args.sim_time_s, args.seed)
     py = emb.python_steps(design, steps)
     host = emb.host_steps(emb.HostStep(emb.build_host(out)), steps)
     loops = {}

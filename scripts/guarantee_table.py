@@ -4,11 +4,12 @@
     python scripts/guarantee_table.py results/landslide-... results/paddy-... [--validate V.json]
 
 Per campaign folder it reads ``guarantee.json`` (written by ``python -m campaigns.run``; when
-missing it is computed at confidence 0.99, :mod:`campaigns.violations`) and prints one row per
+missing it is computed at confidence 0.99, :mod:`campaigns.experiments.violations`) and prints
+one row per
 Table III state: share of samples outside the box, its pooled one-sided Clopper-Pearson upper
 bound, runs with a sample outside, verdict; then, for the states with samples outside, the
 split by guidance phase and loop-step kind. With ``--validate`` (the JSON of ``python -m
-smpc_autopilot.validate --json``) a third table gives the linear check per premise.
+scripts/validate_smpc.py --json``) a third table gives the linear check per premise.
 Bad input exits 2 with one line.
 """
 
@@ -18,9 +19,8 @@ import json
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from aircraft.cli import RaisingParser, UsageError  # noqa: E402
+from campaigns.cli import RaisingParser, UsageError
 
 PROG = "guarantee_table"
 
@@ -31,7 +31,8 @@ def _pct(x) -> str:
 
 def load(folder: Path) -> dict:
     """The campaign's check (``guarantee.json``, or computed)."""
-    from campaigns.violations import GuaranteeInputError, check_guarantee, load_campaign_runs
+    from campaigns.experiments.violations import (GuaranteeInputError, check_guarantee,
+                                                  load_campaign_runs)
 
     path = folder / "guarantee.json"
     if path.is_file():
@@ -115,7 +116,7 @@ def main(argv=None) -> int:
     p = RaisingParser(prog=PROG, description=__doc__.splitlines()[0])
     p.add_argument("folders", nargs="*", type=Path, help="campaign folders")
     p.add_argument("--validate", type=Path, default=None,
-                   help="JSON of python -m smpc_autopilot.validate --json")
+                   help="JSON of python scripts/validate_smpc.py --json")
     try:
         args = p.parse_args(argv)
         if not args.folders and args.validate is None:
@@ -130,7 +131,7 @@ def main(argv=None) -> int:
             except json.JSONDecodeError as exc:
                 raise UsageError(f"{args.validate}: not JSON ({exc})") from None
             if not all(k in linear for k in ("iid", "fixed")):
-                raise UsageError(f"{args.validate}: not the JSON of smpc_autopilot.validate")
+                raise UsageError(f"{args.validate}: not the JSON of scripts/validate_smpc.py")
     except UsageError as exc:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2

@@ -3,11 +3,11 @@
 
     python scripts/guidance_table.py /tmp/g13/paddy /tmp/g13/landslide /tmp/g13/urban
 
-Each folder is the ``--out`` of ``python -m campaigns.compare_guidance``; its
+Each folder is the ``--out`` of ``python -m campaigns.experiments.compare_guidance``; its
 ``guidance.json`` rows are printed in one table with the mission's name (from the
 campaigns' ``campaign.toml``), then, per metric and mission, the law with the lowest value
 at each wind level and how many times lower it is than the runner-up
-(:func:`campaigns.guidance_comparison.best_by_metric`). Bad input exits 2 with one line.
+(:func:`campaigns.experiments.guidance_comparison.best_by_metric`). Bad input exits 2 with one line.
 """
 
 from __future__ import annotations
@@ -16,9 +16,8 @@ import json
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from aircraft.cli import RaisingParser, UsageError  # noqa: E402
+from campaigns.cli import RaisingParser, UsageError
 
 PROG = "guidance_table"
 
@@ -31,7 +30,8 @@ def load(folder: Path) -> tuple[str, list[dict]]:
     try:
         rows = json.loads(path.read_text())
     except OSError:
-        raise UsageError(f"{path}: no such file (a campaigns.compare_guidance --out folder?)"
+        raise UsageError(f"{path}: no such file (a campaigns.experiments.compare_guidance "
+                         "--out folder?)"
                          ) from None
     except json.JSONDecodeError as exc:
         raise UsageError(f"{path}: not JSON ({exc})") from None
@@ -51,7 +51,7 @@ def _fmt(value, spec: str, scale: float = 1.0) -> str:
 
 def tables(missions: list[tuple[str, list[dict]]]) -> str:
     """The rows of every mission, then the lowest law per metric (module docstring)."""
-    from campaigns.guidance_comparison import BEST_METRICS, best_by_metric
+    from campaigns.experiments.guidance_comparison import BEST_METRICS, best_by_metric
 
     lines = ["| mission | law | wind [m/s] | runs completed | CTE RMS on straights [m] "
              "| CTE max [m] | overshoot [m] | mission time [s] | battery used [%] "
@@ -87,7 +87,8 @@ def tables(missions: list[tuple[str, list[dict]]]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     p = RaisingParser(prog=PROG, description=__doc__.split("\n\n")[0])
-    p.add_argument("folders", nargs="+", type=Path, help="campaigns.compare_guidance --out folders")
+    p.add_argument("folders", nargs="+", type=Path,
+                   help="campaigns.experiments.compare_guidance --out folders")
     try:
         args = p.parse_args(argv)
         missions = [load(folder) for folder in args.folders]

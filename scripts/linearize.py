@@ -4,16 +4,12 @@
 from __future__ import annotations
 
 import json
-import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from aircraft.cli import OneLineParser, fail, positive_float, scale_factor  # noqa: E402
-from aircraft.linear_models import linearize  # noqa: E402
-from aircraft.trim import TrimError  # noqa: E402
+from aircraft.linear_models import linearize
+from aircraft.trim import TrimError
+from campaigns.cli import OneLineParser, fail, positive_float, scale_factor
 
 
 def main(argv: list[str] | None = None) -> int:

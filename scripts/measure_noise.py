@@ -14,20 +14,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from aircraft.cli import OneLineParser, fail, positive_float, scale_factor  # noqa: E402
-from aircraft.plant import PlantDivergence  # noqa: E402
-from aircraft.residuals import (  # noqa: E402
+from aircraft.plant import PlantDivergence
+from aircraft.residuals import (
     ResidualFlightSettings,
     ResidualMeasurement,
     measure_residuals,
 )
-from aircraft.trim import TrimError  # noqa: E402
-from aircraft.wind import TURBULENCE_TYPES  # noqa: E402
+from aircraft.trim import TrimError
+from aircraft.wind import TURBULENCE_TYPES
+from campaigns.cli import OneLineParser, fail, positive_float, scale_factor
 
 PROG = "measure_noise.py"
 _DEFAULTS = ResidualFlightSettings()

@@ -20,12 +20,10 @@ import sys
 from pathlib import Path
 
 _ROOT = Path(__file__).resolve().parent.parent
-if str(_ROOT) not in sys.path:  # run from a checkout without installing
-    sys.path.insert(0, str(_ROOT))
 
-from guidance.kinematic import crosswind, fly_mission  # noqa: E402
-from guidance.mission_files import MissionFileError, load_mission  # noqa: E402
-from guidance.settings import GuidanceSettings, SettingsError  # noqa: E402
+from guidance.kinematic import crosswind, fly_mission
+from guidance.mission_files import MissionFileError, load_mission
+from guidance.settings import GuidanceSettings, SettingsError
 
 PROG = "plot_mission.py"
 MISSIONS = ("landslide", "paddy", "urban")

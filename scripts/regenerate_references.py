@@ -5,7 +5,7 @@ from ``campaigns/<name>.plan``, fly the reference campaign twice
 (``python -m campaigns.run <plan> --runs 2 --seed 7 --wind-direction <mission's>``), check
 with ``campaigns.compare`` that the two are identical (every difference exactly 0; wall-clock
 columns excluded), and only then replace ``tests/reference/<name>/`` with the first one, its
-CSVs cut to the reference columns (see ``campaigns/compare_references.py``).
+CSVs cut to the reference columns (see ``scripts/reference_flights.py``).
 
 Regenerate when a change is *meant* to change how the aircraft flies (aircraft model,
 guidance, autopilot, SIL loop, missions) and ``scripts/ci_flight_regression.py`` shows the
@@ -27,17 +27,17 @@ import sys
 import tempfile
 from pathlib import Path
 
-from campaigns.compare import compare_paths, format_table
-from campaigns.compare_references import (REFERENCE_DIR, SHORT_MISSIONS, fly_campaign,
-                                          short_mission_argv, store_reference,
-                                          write_short_mission)
-from campaigns.compare_tolerances import Tolerances
+from campaigns.compare.comparison import compare_paths, format_table
+from reference_flights import (REFERENCE_DIR, SHORT_MISSIONS, fly_campaign,
+                               short_mission_argv, store_reference,
+                               write_short_mission)
+from campaigns.compare.tolerances import Tolerances
 
 PROG = "regenerate_references.py"
 
 
-from aircraft.cli import RaisingParser as _Parser  # noqa: E402
-from aircraft.cli import UsageError  # noqa: E402,F401 - raised for bad input, exit 2
+from campaigns.cli import RaisingParser as _Parser
+from campaigns.cli import UsageError  # noqa: F401 - raised for bad input, exit 2
 
 
 def _parse(argv):

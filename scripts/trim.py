@@ -4,15 +4,11 @@
 from __future__ import annotations
 
 import json
-import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from aircraft.battery import BATTERY_MODELS, BatteryParameters  # noqa: E402
-from aircraft.cli import OneLineParser, fail, positive_float, scale_factor  # noqa: E402
-from aircraft.model import ModelScales, load_fdm  # noqa: E402
-from aircraft.trim import TrimError, trim_wings_level  # noqa: E402
+from aircraft.battery import BATTERY_MODELS, BatteryParameters
+from aircraft.model import ModelScales, load_fdm
+from aircraft.trim import TrimError, trim_wings_level
+from campaigns.cli import OneLineParser, fail, positive_float, scale_factor
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -42,14 +42,17 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from aircraft.plant import Command
+
 from .offset_free import (TRACKED_STATES, DisturbanceObserver, SteadyTarget,
                           coordinated_turn_disturbance)
 from .qp import LoopQP, SoftLoopQP, estimate_multiplier_bound
 from .reference_governor import govern
 from .uncertainty import hat_weights
 
-__all__ = ["AttitudeReference", "ActuatorCommand", "LoopStepRecord", "AutopilotOutput",
-           "Autopilot", "SMPCAutopilot", "LoopController", "step_both", "nominal_model", "loop_controllers"]
+__all__ = ["AttitudeReference", "LoopStepRecord", "AutopilotOutput",
+           "Autopilot", "SMPCAutopilot", "LoopController", "step_both", "nominal_model",
+           "loop_controllers"]
 
 
 @dataclass(frozen=True)
@@ -59,15 +62,6 @@ class AttitudeReference:
     u_ref_mps: float
     h_ref_m: float
     phi_ref_rad: float
-
-
-@dataclass(frozen=True)
-class ActuatorCommand:
-    """Absolute, saturated commands: throttle 0..1, elevator and aileron normalized."""
-
-    throttle: float
-    elevator: float
-    aileron: float
 
 
 @dataclass(frozen=True)
@@ -93,7 +87,7 @@ class LoopStepRecord:
 
 @dataclass(frozen=True)
 class AutopilotOutput:
-    command: ActuatorCommand
+    command: Command
     longitudinal: LoopStepRecord
     lateral: LoopStepRecord
 
@@ -369,6 +363,6 @@ def step_both(autopilot, schedule, x_long, x_lat, reference: AttitudeReference
                                   np.array([reference.u_ref_mps, reference.h_ref_m]),
                                   d_known=d_turn)
     u_lat, rec_lat = lat.track(x_lat, T.x_trim, T.u_trim, np.array([reference.phi_ref_rad]))
-    cmd = ActuatorCommand(throttle=float(u_long[0]), elevator=float(u_long[1]),
+    cmd = Command(throttle=float(u_long[0]), elevator=float(u_long[1]),
                           aileron=float(u_lat[0]))
     return AutopilotOutput(command=cmd, longitudinal=rec_long, lateral=rec_lat)

@@ -1,9 +1,10 @@
 """Checks of the generated C step (:mod:`smpc_autopilot.codegen`): on the host against the
 Python step, on the AVR for size, in simavr for cycles and stack.
 
-* :func:`record_flight` flies a short SIL flight and records, at every loop step, what the
-  QP regulated: the measured state x, the reference state r (``x - dx_qp``) and the reference
-  input (``u - du``), so that ``LoopController.regulate(x, r, u_trim)`` is the flown step;
+* :class:`FlightSteps` holds, at every loop step of a flight, what the QP regulated: the
+  measured state x, the reference state r (``x - dx_qp``) and the reference input
+  (``u - du``), so that ``LoopController.regulate(x, r, u_trim)`` is the flown step (recorded
+  by ``scripts/embedded_check.py`` from a SIL flight);
 * :func:`python_steps` replays them through fresh :class:`LoopController` s (the Python
   paper step: hard QP, soft QP, feedback), :func:`host_steps` through the C step built as a
   shared library (ctypes, single precision), in the same order (the C warm-starts);
@@ -29,7 +30,7 @@ import numpy as np
 
 from .codegen import DATA_NAME, LOOP_NAMES, SOURCE_NAME, _float_literal
 
-__all__ = ["FlightSteps", "record_flight", "python_steps", "HostStep", "build_host",
+__all__ = ["FlightSteps", "KIND_CODES", "python_steps", "HostStep", "build_host",
            "host_steps", "avr_toolchain", "avr_sizes", "simavr_cycles", "SimavrResult",
            "CYCLE_BUDGET", "AVR_SIZE_MCU", "AVR_SIM_MCU", "AVR_SIM_MCU_SRAM_BYTES"]
 
@@ -39,7 +40,8 @@ AVR_SIZE_MCU = "atxmega256a3u"
 AVR_SIM_MCU = "atmega1284p"
 #: SRAM of the simulated chip (and of the ATXMEGA256A3U), bytes.
 AVR_SIM_MCU_SRAM_BYTES = 16384
-_KIND = {"": 0, "soft_qp": 1, "linear_feedback": 2}
+#: Code of each way a loop step was served, as the C step reports it (0 hard QP).
+KIND_CODES = {"": 0, "soft_qp": 1, "linear_feedback": 2}
 
 
 @dataclass(frozen=True)
@@ -57,42 +59,6 @@ class FlightSteps:
         return len(self.loops["longitudinal"]["x"])
 
 
-def record_flight(mission: str = "paddy", sim_time_s: float = 60.0, seed: int = 7
-                  ) -> FlightSteps:
-    """Fly ``mission`` (``campaigns/<mission>.plan``) for ``sim_time_s`` with the first run
-    of a campaign seeded ``seed`` and record every SMPC loop step (module docstring)."""
-    from campaigns import sil
-    from campaigns.montecarlo import draw_runs
-    from campaigns.settings import CampaignSettings
-
-    root = Path(sil.__file__).resolve().parent
-    plan = root / f"{mission}.plan"
-    if not plan.exists():
-        raise ValueError(f"mission {mission!r}: no {plan}")
-    settings = CampaignSettings(scenario=mission, mission_path=str(plan), runs=1, seed=seed,
-                                max_sim_time_s=float(sim_time_s))
-    spec = draw_runs(settings)[0]
-    rows = {name: {"x": [], "r": [], "u_trim": [], "kind": []} for name in LOOP_NAMES}
-
-    def observe(state, reference, out, phi_ref):
-        if out is None:
-            return
-        cmd = out.command
-        for name, x, rec, u in (("longitudinal", state.longitudinal, out.longitudinal,
-                                 (cmd.throttle, cmd.elevator)),
-                                ("lateral", state.lateral, out.lateral, (cmd.aileron,))):
-            x = np.asarray(x, float)
-            r = rows[name]
-            r["x"].append(x)
-            r["r"].append(x - np.asarray(rec.dx_qp, float))
-            r["u_trim"].append(np.asarray(u, float) - np.asarray(rec.du, float))
-            r["kind"].append(_KIND[rec.fallback_kind])
-
-    sil.fly(settings, spec, observer=observe)
-    loops = {name: {k: np.array(v) for k, v in r.items()} for name, r in rows.items()}
-    return FlightSteps(loops=loops, mission=mission, sim_time_s=float(sim_time_s), seed=seed)
-
-
 def python_steps(design, steps: FlightSteps) -> dict:
     """The Python paper step (``LoopController.regulate``, piqp) on every recorded step:
     per loop ``u`` (steps x m) and ``kind``."""
@@ -106,7 +72,7 @@ def python_steps(design, steps: FlightSteps) -> dict:
         for x, r, ut in zip(rec["x"], rec["r"], rec["u_trim"]):
             u, step = ctl.regulate(x, r, ut)
             us.append(u)
-            kinds.append(_KIND[step.fallback_kind])
+            kinds.append(KIND_CODES[step.fallback_kind])
         out[loop.name] = {"u": np.array(us), "kind": np.array(kinds)}
     return out
 

@@ -43,11 +43,12 @@ import math
 
 import numpy as np
 
+from aircraft.earth import GRAVITY_MPS2
+
 __all__ = ["DisturbanceObserver", "SteadyTarget", "coordinated_turn_disturbance",
-           "G_MPS2", "TRACKED_STATES"]
+           "TRACKED_STATES"]
 
 #: Standard gravity, m/s^2.
-G_MPS2 = 9.80665
 
 #: The states each loop tracks (C selects them): as many as the loop has inputs.
 TRACKED_STATES = {"longitudinal": ("u", "h"), "lateral": ("phi",)}
@@ -155,9 +156,9 @@ def coordinated_turn_disturbance(states: tuple, phi_rad: float, u_mps: float, dt
     if phi_rad == 0.0:
         return d
     u = max(u_mps, 1.0)
-    omega = G_MPS2 * math.tan(phi_rad) / u
+    omega = GRAVITY_MPS2 * math.tan(phi_rad) / u
     if "theta" in states:
         d[states.index("theta")] = -omega * math.sin(phi_rad) * dt_s
     if "alpha" in states:
-        d[states.index("alpha")] = -G_MPS2 * (1.0 - math.cos(phi_rad)) / u * dt_s
+        d[states.index("alpha")] = -GRAVITY_MPS2 * (1.0 - math.cos(phi_rad)) / u * dt_s
     return d

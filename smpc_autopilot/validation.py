@@ -10,8 +10,8 @@ A(q), B(q) the design's interpolant of its grid models (:func:`model_at`).
 * :func:`simulate_loop`: one long trajectory of one loop; per state the empirical frequency
   of |dx_k| > box_k with a Clopper-Pearson interval, and the number of steps whose QP was
   infeasible (recursive feasibility).
-* :func:`linear_monte_carlo`: the guarantee check of both loops (``python -m
-  smpc_autopilot.validate``): independent runs from states drawn in the first-step set, each
+* :func:`linear_monte_carlo`: the guarantee check of both loops (``python
+  scripts/validate_smpc.py``): independent runs from states drawn in the first-step set, each
   premise (``"iid"``, ``"fixed"``) on the same start states and noise, per state and
   prediction step the violation share with its one-sided Clopper-Pearson bound
   (:func:`clopper_pearson_upper`), and the QP's infeasible share along the way.

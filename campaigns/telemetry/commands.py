@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import math
 
-from campaigns.flight_modes import FlightMode
+from campaigns.sil.flight_modes import FlightMode
 from campaigns.telemetry.mavlink import mavlink
 from campaigns.telemetry.modes import CUSTOM_MODES, MODE_NAMES, mode_for_custom, mode_label
 

@@ -44,7 +44,7 @@ import socket
 import struct
 import time
 
-from campaigns.flight_modes import (
+from campaigns.sil.flight_modes import (
     DEFAULT_LOITER_RADIUS_M,
     FlightMode,
     check_loiter_radius,
@@ -114,7 +114,7 @@ class VehicleLink:
 
     Attributes
     ----------
-    navigator : campaigns.flight_modes.Navigator or None
+    navigator : campaigns.sil.flight_modes.Navigator or None
         The flight's guidance while a commandable flight is flown.
     flying : bool
         A flight is in progress.

@@ -19,7 +19,7 @@ An upload is checked whole before it is acknowledged (:func:`validate_upload`):
    waypoint (``DO_*`` commands that do not move the aircraft are kept and skipped);
 2. the path: at least two waypoints, none repeating the one before, within 20 km of home;
 3. what the vehicle can fly with the parameters in use: altitudes within
-   :data:`campaigns.flight_modes.ALTITUDE_RANGE_M` above home, every leg at least
+   :data:`campaigns.sil.flight_modes.ALTITUDE_RANGE_M` above home, every leg at least
    ``WP_RADIUS`` long, a start the plant can be trimmed at.
 
 A refused mission is answered with the ``MAV_MISSION_RESULT`` that names the problem
@@ -33,7 +33,7 @@ from __future__ import annotations
 import math
 import re
 
-from campaigns.flight_modes import ALTITUDE_RANGE_M
+from campaigns.sil.flight_modes import ALTITUDE_RANGE_M
 from campaigns.telemetry.mavlink import mavlink
 from guidance.mission_files import MissionFileError, mission_from_items
 from guidance.settings import LEG_TOLERANCE_M

@@ -23,7 +23,7 @@ not know ArduPlane's table (QGroundControl's standard-modes support).
 
 from __future__ import annotations
 
-from campaigns.flight_modes import FlightMode
+from campaigns.sil.flight_modes import FlightMode
 from campaigns.telemetry.mavlink import mavlink
 
 __all__ = ["CUSTOM_MODES", "MODE_NAMES", "STANDARD_MODES", "base_mode", "mode_for_custom",

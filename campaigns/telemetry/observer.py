@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import math
 
-from campaigns.flight_modes import DEFAULT_LOITER_RADIUS_M, Navigator
+from campaigns.sil.flight_modes import DEFAULT_LOITER_RADIUS_M, Navigator
 from campaigns.telemetry.streams import Pacer, TelemetrySample
 
 __all__ = ["TelemetryObserver"]
 
 
 class TelemetryObserver:
-    """Called by :func:`campaigns.sil.fly` at every log row (10 Hz), and its navigator hook.
+    """Called by :func:`campaigns.sil.loop.fly` at every log row (10 Hz), and its navigator hook.
 
     Parameters
     ----------
@@ -23,7 +23,7 @@ class TelemetryObserver:
         Wall-clock pacing; ``math.inf`` sends as fast as the simulation runs.
     commandable : bool, optional
         The ground station may command the flight (modes, parameters): :meth:`attach`
-        gives the SIL loop a :class:`campaigns.flight_modes.Navigator` tuned with the
+        gives the SIL loop a :class:`campaigns.sil.flight_modes.Navigator` tuned with the
         link's parameters. Otherwise (a campaign's run) the flight's guidance is left as
         it is, and the flight is exactly the one flown without telemetry.
     battery_energy_j : float, optional
@@ -47,7 +47,7 @@ class TelemetryObserver:
         self._reached = 0
 
     def attach(self, guidance, heading):
-        """:func:`campaigns.sil.fly`'s navigator hook: the flight starts on the link."""
+        """:func:`campaigns.sil.loop.fly`'s navigator hook: the flight starts on the link."""
         self.guidance = guidance
         if not self.commandable:
             self.link.start_flight(self.mission, None)

@@ -3,7 +3,7 @@
 :class:`Vehicle` is what ``python -m campaigns.fly`` runs. Between flights it sends
 heartbeats and accepts mission uploads; each accepted (or given) mission is flown by the
 SIL loop with the SMPC (or LQMPC) autopilot, commandable from the ground station
-(:mod:`campaigns.flight_modes`, :mod:`campaigns.telemetry.commands`), paced against the
+(:mod:`campaigns.sil.flight_modes`, :mod:`campaigns.telemetry.commands`), paced against the
 wall clock. A flight ends when its mission is done, when the ground station ends it (a
 forced disarm), or at the time limit; a flight that fails (the plant departs, the
 autopilot raises) is reported (``STATUSTEXT`` and stderr) and the vehicle waits for the
@@ -17,7 +17,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from campaigns.flight_modes import DEFAULT_LOITER_RADIUS_M
+from campaigns.sil.flight_modes import DEFAULT_LOITER_RADIUS_M
 from campaigns.telemetry.link import VehicleLink
 from campaigns.telemetry.mavlink import mavlink
 from campaigns.telemetry.observer import TelemetryObserver
@@ -91,7 +91,7 @@ class Vehicle:
     """
 
     def __init__(self, url: str, options: VehicleOptions) -> None:
-        from campaigns.sil import NOMINAL_AIRSPEED_MPS, guidance_settings_for
+        from campaigns.sil.loop import NOMINAL_AIRSPEED_MPS, guidance_settings_for
 
         self.options = options
         base = guidance_settings_for(NOMINAL_AIRSPEED_MPS)
@@ -123,7 +123,7 @@ class Vehicle:
 
     def _check_start(self, mission) -> None:
         """Raise ValueError if the plant cannot start a flight of ``mission``."""
-        from campaigns.sil import plant_settings_for
+        from campaigns.sil.loop import plant_settings_for
 
         plant_settings_for(self._settings("uploaded", "<upload>"), self._spec(), mission)
 
@@ -145,7 +145,7 @@ class Vehicle:
             ) -> FlightReport:
         """Fly ``mission`` (from ``mission_path`` if it is a file; written to a temporary
         ``.plan`` otherwise) and report; never raises for a failed flight."""
-        from campaigns import sil
+        from campaigns.sil import loop as sil
         from guidance.mission_files import write_plan
 
         with tempfile.TemporaryDirectory(prefix="mh850-fly-") as tmp:

@@ -37,7 +37,7 @@ NPFG needs, is the paper guidance's quantity, ground velocity less air velocity,
 first-order filter of time constant ``wind_filter_time_constant_s`` (discretised exactly,
 ``alpha = 1 - exp(-dt / tau)``).
 
-In a flight a ground station commands (:class:`campaigns.flight_modes.Navigator`) the law
+In a flight a ground station commands (:class:`campaigns.sil.flight_modes.Navigator`) the law
 flies the mission (``AUTO``) and the loiter guidance with the heading loop flies the
 circles: :meth:`resume`, :meth:`retune` and :meth:`check_settings` are the waypoint
 guidance's, and :attr:`bank_ref_rad` tells the SIL loop to fly this guidance's own bank.

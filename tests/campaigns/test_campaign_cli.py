@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from campaigns.flight_log import COLUMNS, TIMING_COLUMNS, read_log
-from campaigns.loop_steps import KIND_CODES, KINDS, LOOPS
+from campaigns.sil.flight_log import COLUMNS, TIMING_COLUMNS, read_log
+from campaigns.sil.loop_steps import KIND_CODES, KINDS, LOOPS
 from campaigns.metrics import DEVIATION_BOUNDS
 from campaigns.montecarlo import draw_runs
 from campaigns.run import main
@@ -77,7 +77,7 @@ def _logs_equal_but_timing(a: Path, b: Path) -> None:
 
 
 def check_loop_steps(run: dict, log, steps_per_row: int) -> None:
-    """``run["loop_steps"]`` has the shape of :mod:`campaigns.loop_steps`, counts every
+    """``run["loop_steps"]`` has the shape of :mod:`campaigns.sil.loop_steps`, counts every
     autopilot step of each loop once (the log's ``qp_solves`` summed) and its fallbacks are
     the log's; with one step per row (SMPC at 0.1 s) it also counts the log's kind columns."""
     steps = run["loop_steps"]

@@ -1,4 +1,5 @@
-"""``campaigns.compare_controllers`` on a short mission: both flights, table and 3D figure."""
+"""``campaigns.experiments.compare_controllers`` on a short mission: both flights, table and 3D
+figure."""
 
 import json
 
@@ -6,7 +7,7 @@ import pytest
 
 import smpc_autopilot.lqmpc  # noqa: E402,F401 - an import error fails, not skips
 
-from campaigns.compare_controllers import comparison_spec, main  # noqa: E402
+from campaigns.experiments.compare_controllers import comparison_spec, main  # noqa: E402
 from campaigns.settings import CampaignSettings  # noqa: E402
 
 
@@ -40,7 +41,7 @@ def test_short_comparison_writes_table_json_and_3d_figure(tmp_path, capsys):
     assert (out / "trajectory_3d.png").stat().st_size > 10_000
     assert (out / "runs" / "smpc.csv").is_file() and (out / "runs" / "lqmpc.csv").is_file()
     # loop steps count every step, the LQMPC's ten per log row included: t = 0 .. 10 s
-    from campaigns.flight_log import read_log
+    from campaigns.sil.flight_log import read_log
 
     for name, steps in (("smpc", 101), ("lqmpc", 1001)):
         log = read_log(out / "runs" / f"{name}.csv")

@@ -6,11 +6,10 @@ import json
 import numpy as np
 import pytest
 
-pytest.importorskip("matplotlib")
 
 from campaigns.figures import _mark_kinds, _spans, campaign_figures  # noqa: E402
-from campaigns.flight_log import COLUMNS, FlightLog  # noqa: E402
-from campaigns.loop_steps import KIND_CODES  # noqa: E402
+from campaigns.sil.flight_log import COLUMNS, FlightLog  # noqa: E402
+from campaigns.sil.loop_steps import KIND_CODES  # noqa: E402
 from campaigns.metrics import compute_metrics  # noqa: E402
 from campaigns.montecarlo import draw_runs  # noqa: E402
 from campaigns.records import RunRecord, run_paths, write_summary  # noqa: E402

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from campaigns.flight_modes import DEFAULT_LOITER_RADIUS_M, FlightMode, Navigator
+from campaigns.sil.flight_modes import DEFAULT_LOITER_RADIUS_M, FlightMode, Navigator
 from guidance.heading_loop import HeadingLoop
 from guidance.kinematic import KinematicAircraft
 from guidance.settings import GuidanceSettings

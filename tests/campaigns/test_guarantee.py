@@ -1,4 +1,5 @@
-"""``python -m campaigns.guarantee`` on a synthetic campaign folder: every count recounted by
+"""``python -m campaigns.experiments.guarantee`` on a synthetic campaign folder: every count
+recounted by
 hand from the run CSVs (read with the csv module, not the project's reader), the bounds
 against scipy's Beta quantile, the verdicts, the figure, and bad input."""
 
@@ -6,15 +7,14 @@ import csv
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.stats import beta
 
-from campaigns.flight_log import COLUMNS, FlightLog
-from campaigns.guarantee import main
-from campaigns.loop_steps import KIND_CODES
+from campaigns.sil.flight_log import COLUMNS, FlightLog
+from campaigns.experiments.guarantee import main
+from campaigns.sil.loop_steps import KIND_CODES
 from campaigns.metrics import DEVIATION_BOUNDS, compute_metrics
 from campaigns.montecarlo import draw_runs
 from campaigns.records import RunRecord, run_paths, write_summary
@@ -209,7 +209,7 @@ def test_bad_input_exits_2_with_one_line(campaign, tmp_path, capsys, setup, args
     argv = [a.replace("{d}", str(empty)).replace("{c}", str(campaign)) for a in args]
     assert main(argv) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith("campaigns.guarantee: error:"), err
+    assert err.count("\n") == 1 and err.startswith("campaigns.experiments.guarantee: error:"), err
     assert needle in err
 
 
@@ -229,21 +229,7 @@ def test_only_failed_runs_and_cut_logs_are_bad_input(campaign, capsys):
 
 
 def test_module_entry_point_no_traceback(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "campaigns.guarantee", str(tmp_path / "x")],
-                          capture_output=True, text=True, timeout=60)
+    proc = subprocess.run([sys.executable, "-m", "campaigns.experiments.guarantee",
+                           str(tmp_path / "x")], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert proc.stderr.count("\n") == 1
-
-
-def test_markdown_table_script(campaign, tmp_path):
-    script = Path(__file__).resolve().parents[2] / "scripts" / "guarantee_table.py"
-    proc = subprocess.run([sys.executable, str(script), str(campaign)], capture_output=True,
-                          text=True, timeout=60)
-    assert proc.returncode == 0, proc.stderr
-    row = next(line for line in proc.stdout.splitlines() if line.startswith("| dp_radps"))
-    bound = 100 * upper(90, 3 * ROWS, 0.99)  # 30 of 400 samples in each of 3 runs
-    assert row == f"| dp_radps (±0.1) | 7.500 / {bound:.3f} / 3 of 3 / exceeded |"
-    assert "| synthetic | dp_radps | 7.500 | 30.000 | 0.000 |" in proc.stdout
-    bad = subprocess.run([sys.executable, str(script), str(tmp_path / "none")],
-                         capture_output=True, text=True, timeout=60)
-    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "Traceback" not in bad.stderr

@@ -1,4 +1,5 @@
-"""``python -m campaigns.compare_guidance`` and the ``--guidance`` plumbing: same draws for
+"""``python -m campaigns.experiments.compare_guidance`` and the ``--guidance`` plumbing: same
+draws for
 every law and wind level, rows recomputed from the run files, overshoot on hand-made logs,
 failed runs kept with their reason, resume, bad input."""
 
@@ -12,40 +13,25 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from campaigns.compare_guidance import main
-from campaigns.flight_log import FlightLog, read_log
-from campaigns.guidance_comparison import (ROW_KEYS, campaign_folder, guidance_row,
-                                           turn_overshoots_m)
+from campaigns.experiments.compare_guidance import main
+from campaigns.sil.flight_log import FlightLog, read_log
+from campaigns.experiments.guidance_comparison import (ROW_KEYS, campaign_folder, guidance_row,
+                                                       turn_overshoots_m)
 from campaigns.montecarlo import draw_runs
 from campaigns.records import FAILED, RunRecord, run_paths
 from campaigns.run import _settings_from_args, build_parser
 from campaigns.settings import CampaignSettings
 
-pytest.importorskip("smpc_autopilot.autopilot", reason="the SIL loop needs the SMPC autopilot")
+from tests.conftest import GUIDANCE_WINDS_MPS as WINDS
 
 REPO = Path(__file__).resolve().parents[2]
-WINDS = (1.0, 6.0)
+
 LAWS = ("paper", "l1", "npfg")
 
 
 @pytest.fixture(scope="module")
-def corner_mission(tmp_path_factory):
-    """150 m north, a right angle, 150 m east, at 100 m above home (about 25 s a run)."""
-    from guidance.mission_files import mission_from_local, write_plan
-
-    folder = tmp_path_factory.mktemp("mission")
-    mission = mission_from_local((45.0, 9.0, 0.0), [(0.0, 0.0, 100.0), (150.0, 0.0, 100.0),
-                                                    (150.0, 150.0, 100.0)], source="corner")
-    return write_plan(mission, folder / "corner.plan")
-
-
-@pytest.fixture(scope="module")
-def comparison(corner_mission, tmp_path_factory):
-    out = tmp_path_factory.mktemp("cmp") / "out"
-    argv = [str(corner_mission), "--runs", "2", "--wind", *map(str, WINDS), "--out", str(out),
-            "--workers", "1", "--seed", "3"]
-    code = main(argv)
-    return code, out, argv
+def comparison(guidance_comparison):
+    return guidance_comparison
 
 
 def test_rows_layout_and_files(comparison):
@@ -169,7 +155,8 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, ar
     argv = [a.replace("{plan}", str(corner_mission)) for a in argv] + ["--out", str(out)]
     assert main(argv) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith("campaigns.compare_guidance: error:"), err
+    assert err.count("\n") == 1, err
+    assert err.startswith("campaigns.experiments.compare_guidance: error:"), err
     assert needle in err
     assert not out.exists()
 
@@ -197,7 +184,7 @@ def test_fly_rejects_an_unknown_guidance_in_one_line():
 
 
 def test_best_by_metric_names_the_lowest_and_the_runner_up():
-    from campaigns.guidance_comparison import best_by_metric
+    from campaigns.experiments.guidance_comparison import best_by_metric
 
     def row(law, cte, share, time):
         return {"law": law, "wind_mps": 5.0, "cte_rms_m": cte, "cte_max_m": None,
@@ -217,19 +204,3 @@ def test_best_by_metric_names_the_lowest_and_the_runner_up():
     share = best["fallback_share"]  # all zero: a tie, no runner-up, no ratio
     assert share["best"] == "l1 = npfg = paper" and share["next"] is None
     assert share["margin"] is None and share["ratio"] is None
-
-
-def test_guidance_table_script(comparison, tmp_path):
-    _, out, _ = comparison
-    script = REPO / "scripts" / "guidance_table.py"
-    done = subprocess.run([sys.executable, str(script), str(out), str(out)], capture_output=True,
-                          text=True, env=dict(os.environ, PYTHONPATH=str(REPO)), timeout=120)
-    assert done.returncode == 0, done.stderr
-    rows = json.loads((out / "guidance.json").read_text())
-    lines = done.stdout.splitlines()
-    assert sum(line.startswith("| corner |") for line in lines) == 2 * len(rows)
-    assert any(line.startswith("| CTE RMS on straights [m] |") for line in lines)
-    bad = subprocess.run([sys.executable, str(script), str(tmp_path)], capture_output=True,
-                         text=True, env=dict(os.environ, PYTHONPATH=str(REPO)), timeout=120)
-    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
-    assert "guidance.json" in bad.stderr

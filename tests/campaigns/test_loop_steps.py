@@ -2,9 +2,10 @@
 
 import pytest
 
-from campaigns.loop_steps import (KIND_CODES, KINDS, LOOPS, NO_AUTOPILOT, LoopStepCounts,
-                                  describe_shares, empty_counts, kind_code, kind_of, pooled,
-                                  shares)
+from aircraft.plant import Command
+from campaigns.sil.loop_steps import (KIND_CODES, KINDS, LOOPS, NO_AUTOPILOT, LoopStepCounts,
+                                      describe_shares, empty_counts, kind_code, kind_of, pooled,
+                                      shares)
 
 
 def output(long_kind: str, lat_kind: str):
@@ -15,7 +16,7 @@ def output(long_kind: str, lat_kind: str):
         return autopilot.LoopStepRecord(status="SOLVED" if not kind else "INFEASIBLE",
                                         iterations=3, solve_time_s=1e-4, fallback=bool(kind),
                                         fallback_kind=kind, du=(0.0,), dx=(0.0,))
-    return autopilot.AutopilotOutput(autopilot.ActuatorCommand(0.5, 0.0, 0.0),
+    return autopilot.AutopilotOutput(Command(0.5, 0.0, 0.0),
                                      record(long_kind), record(lat_kind))
 
 

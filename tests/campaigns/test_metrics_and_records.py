@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from campaigns.flight_log import COLUMNS, FlightLog, read_log
+from campaigns.sil.flight_log import COLUMNS, FlightLog, read_log
 from campaigns.metrics import DEVIATION_BOUNDS, STRAIGHT_PHASE, compute_metrics
 from campaigns.montecarlo import draw_runs
 from campaigns.records import RunRecord, completed_indices, run_paths, summarize

@@ -63,7 +63,8 @@ def test_runspec_pickles():
 def test_a_run_flies_the_design_the_campaign_shipped(monkeypatch):
     """execute_run installs the main process's design instead of loading one (workers of a
     pool or a Dask cluster never compute or read the design)."""
-    from campaigns import runner, sil
+    from campaigns import runner
+    from campaigns.sil import loop as sil
     from campaigns.montecarlo import draw_runs
     from campaigns.settings import CampaignSettings
 

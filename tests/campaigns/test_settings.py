@@ -76,7 +76,7 @@ def test_trim_schedule_at_the_known_mass():
     import numpy as np
 
     from aircraft.linear_models import linearize
-    from campaigns.sil import trim_schedule_at_mass
+    from campaigns.sil.loop import trim_schedule_at_mass
 
     nominal, heavy = trim_schedule_at_mass(1.0), trim_schedule_at_mass(1.3)
     lin = linearize(mass_scale=1.0, speed_scale=1.0).longitudinal

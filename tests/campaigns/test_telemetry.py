@@ -343,7 +343,17 @@ def test_the_vehicle_flies_a_path_following_law(short_mission, law):
 
 
 @pytest.mark.parametrize("scheme", ["udp", "tcp"])
-def test_a_ground_station_that_goes_away_does_not_slow_the_flight(short_mission, scheme):
+def test_a_ground_station_that_goes_away_does_not_slow_the_flight(short_mission, scheme,
+                                                                    monkeypatch):
+    """The vehicle's only waits are its pacer's: with its ground station gone (closed before
+    the flight, the peer of every send dead), nothing in a send or a receive sleeps
+    (pymavlink's TCP client would sleep 1 s per reconnect attempt in each send). The flight
+    runs in this process so that every ``time.sleep`` is seen; no wall-clock figure is
+    asserted."""
+    from campaigns.sil.loop import mission_for
+    from campaigns.telemetry import streams
+    from campaigns.telemetry.vehicle import Vehicle, VehicleOptions
+
     port = free_udp_port()
     if scheme == "udp":
         gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}")
@@ -351,19 +361,31 @@ def test_a_ground_station_that_goes_away_does_not_slow_the_flight(short_mission,
     else:  # a ground station serving TCP, the vehicle its client
         gcs = mavutil.mavlink_connection(f"tcpin:127.0.0.1:{port}")
         url = f"tcp:127.0.0.1:{port}"
-    vehicle = start_vehicle(url, "--scenario", str(short_mission), "--speedup", "10",
-                            "--max-sim-time", "30")
+    vehicle = Vehicle(url, VehicleOptions(speedup=20.0, max_sim_time_s=10.0))
+    if scheme == "tcp":
+        gcs.listen.settimeout(10.0)
+        accepted, _ = gcs.listen.accept()  # the vehicle dialled in: now the peer goes away
+        accepted.close()
+    gcs.close()
+    sleeps = []
+    real_sleep = time.sleep
+
+    def recording_sleep(seconds):
+        caller = sys._getframe(1).f_code.co_filename
+        sleeps.append((caller, seconds))
+        real_sleep(seconds)
+
+    monkeypatch.setattr(time, "sleep", recording_sleep)
     try:
-        assert gcs.recv_match(type="ATTITUDE", blocking=True, timeout=60.0) is not None
-        gcs.close()  # gone, 1 to 2 s of simulated time into the flight
-        code, out, err = finish(vehicle)
+        report = vehicle.fly(mission_for(str(short_mission)), "short", str(short_mission))
     finally:
-        vehicle.kill()
-    assert code == 0, err
-    line = next(x for x in out.splitlines() if x.startswith("flight ended"))
-    wall_s = float(line.split(" s wall")[0].rsplit("; ", 1)[1])
-    assert wall_s < 30.0 / 10.0 + 2.0, line  # 3 s paced; no waiting on a dead peer
-    assert "EOF on TCP socket" not in out and "Attempting reconnect" not in out
+        vehicle.close()
+    assert report.ok, report.text
+    assert report.text.startswith("flight ended (time limit 10 s): 10.0 s"), report.text
+    assert report.samples == 101  # every 10 Hz sample published, none skipped
+    others = [(f, s) for f, s in sleeps if Path(f) != Path(streams.__file__)]
+    assert not others, others[:5]
+    assert any(Path(f) == Path(streams.__file__) for f, _ in sleeps)  # it did pace
 
 
 @pytest.mark.parametrize("args, words", [

@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from campaigns.flight_modes import FlightMode, Navigator
+from campaigns.sil.flight_modes import FlightMode, Navigator
 from campaigns.telemetry import PARAMETERS, VehicleLink, url_for_run
 from campaigns.telemetry.mavlink import mavlink, mavutil
 from campaigns.telemetry.modes import CUSTOM_MODES, base_mode

@@ -5,8 +5,6 @@ goes to the test's tmp dir."""
 
 import dataclasses
 import math
-import subprocess
-import sys
 from itertools import pairwise
 from pathlib import Path
 
@@ -214,29 +212,3 @@ def test_cte_on_straights_settles_inside_the_zone(flights, name, wind):
         assert settle <= 10.0, f"leg {flight.leg[run[0]]} settles after {settle:.1f} s"
     assert stats.unsettled_runs == () or max(d for _, d in stats.unsettled_runs) < 10.0
     assert stats.max_m < 6.0 and stats.rms_m < 2.5
-
-
-def test_summary_is_printed_and_a_figure_written_per_mission(tmp_path):
-    """The user's script: one figure per mission, one line of figures per flight."""
-    for name in NAMES:
-        out = tmp_path / f"{name}.png"
-        result = subprocess.run([sys.executable, str(ROOT / "scripts" / "plot_mission.py"), name,
-                                 "--out", str(out)], capture_output=True, text=True, timeout=120)
-        assert result.returncode == 0, result.stderr
-        assert out.stat().st_size > 20_000 and out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-        lines = [line for line in result.stdout.splitlines() if line.startswith(name)]
-        assert len(lines) == 2 and "crosswind 1 m/s" in lines[1]
-
-
-def test_script_exit_2_with_one_line_for_a_malformed_mission(tmp_path):
-    bad = tmp_path / "bad.plan"
-    bad.write_text('{"fileType": "Plan", "mission": {"items": []}}')
-    result = subprocess.run([sys.executable, str(ROOT / "scripts" / "plot_mission.py"), str(bad)],
-                            capture_output=True, text=True, timeout=60)
-    assert result.returncode == 2
-    assert result.stdout == ""
-    assert len(result.stderr.splitlines()) == 1 and str(bad) in result.stderr
-    missing = subprocess.run([sys.executable, str(ROOT / "scripts" / "plot_mission.py"),
-                              str(tmp_path / "none.plan")], capture_output=True, text=True,
-                             timeout=60)
-    assert missing.returncode == 2 and len(missing.stderr.splitlines()) == 1

@@ -13,8 +13,14 @@ from dataclasses import dataclass
 
 import numpy as np
 from aircraft.linear_models import zero_order_hold
+from smpc_autopilot.settings import TABLE_II_LAT, TABLE_II_LONG
 
 G = 9.80665
+
+#: Reduced SMPC settings for the small synthetic design (seconds to build).
+SMALL = dict(horizon_steps=4, sample_count_override=400, interpolation_check_points=2,
+             noise_long_halfwidth_si=tuple(0.05 * x for x in TABLE_II_LONG),
+             noise_lat_halfwidth_si=tuple(0.05 * x for x in TABLE_II_LAT), seed=7)
 
 
 @dataclass(frozen=True)

@@ -4,8 +4,6 @@ simavr cycles when the toolchain is installed (``apt-get install gcc-avr avr-lib
 from __future__ import annotations
 
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -130,17 +128,6 @@ def test_outside_the_domain_the_soft_qp_serves_with_saturated_commands(small_des
     assert st["status"] == 1 and st["kind"] == 1 and rec.fallback_kind == "soft_qp"
     assert st["iterations"] == 0 and st["soft_iterations"] == CodegenSettings().soft_iterations
     assert np.all(u >= loop.u_min - 1e-7) and np.all(u <= loop.u_max + 1e-7)
-
-
-def test_codegen_cli_bad_input_exits_2_with_one_line(tmp_path):
-    for args, word in ((("--max-iterations", "0"), "max_iterations"),
-                       (("--settings", str(tmp_path / "none.toml")), "none.toml")):
-        r = subprocess.run([sys.executable, "-m", "smpc_autopilot.codegen", *args, "--out",
-                            str(tmp_path / "c")], capture_output=True, text=True, cwd=ROOT,
-                           timeout=120)
-        assert r.returncode == 2 and word in r.stderr, r.stderr
-        assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
-        assert not (tmp_path / "c").exists()
 
 
 @needs_avr

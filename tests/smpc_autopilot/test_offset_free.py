@@ -3,7 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from smpc_autopilot.offset_free import (G_MPS2, DisturbanceObserver, SteadyTarget,
+from aircraft.earth import GRAVITY_MPS2
+from smpc_autopilot.offset_free import (DisturbanceObserver, SteadyTarget,
                                         coordinated_turn_disturbance)
 
 
@@ -49,9 +50,9 @@ def test_coordinated_turn_disturbance_closed_form():
     assert np.array_equal(coordinated_turn_disturbance(states, 0.0, 13.5, 0.1), np.zeros(5))
     phi, u, dt = 0.4, 13.5, 0.1
     d = coordinated_turn_disturbance(states, phi, u, dt)
-    omega = G_MPS2 * math.tan(phi) / u
+    omega = GRAVITY_MPS2 * math.tan(phi) / u
     assert d[2] == pytest.approx(-omega * math.sin(phi) * dt)
-    assert d[1] == pytest.approx(-G_MPS2 * (1 - math.cos(phi)) / u * dt)
+    assert d[1] == pytest.approx(-GRAVITY_MPS2 * (1 - math.cos(phi)) / u * dt)
     assert d[0] == d[3] == d[4] == 0.0
     # symmetric in the bank's sign
     np.testing.assert_allclose(coordinated_turn_disturbance(states, -phi, u, dt), d)

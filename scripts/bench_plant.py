@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import time
 
-from . import properties as P
-from .plant import Plant, PlantSettings
+from aircraft import properties as P
+from aircraft.plant import Plant, PlantSettings
 
 __all__ = ["run_benchmarks"]
 

@@ -11,7 +11,7 @@ One flight, multi-rate as in the paper:
   lateral acceleration (:mod:`guidance.laws`);
 * every ``controller_dt_s`` (0.1 s for the SMPC, 0.01 s for the LQMPC) the autopilot solves
   its QPs and gives throttle, elevator and aileron, held by the plant until the next step;
-* every 0.1 s a log row is written (:data:`campaigns.flight_log.COLUMNS`).
+* every 0.1 s a log row is written (:data:`campaigns.sil.flight_log.COLUMNS`).
 
 The flight starts at the mission's first waypoint, heading for the second, trimmed
 wings-level at 13.5 m/s x speed factor and the first waypoint's altitude, and ends when the
@@ -28,8 +28,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from campaigns.flight_log import COLUMNS, FlightLog
-from campaigns.loop_steps import NO_AUTOPILOT, LoopStepCounts, kind_code
+from campaigns.sil.flight_log import COLUMNS, FlightLog
+from campaigns.sil.loop_steps import NO_AUTOPILOT, LoopStepCounts, kind_code
 from campaigns.montecarlo import RunSpec
 from campaigns.settings import LOG_DT_S, PLANT_DT_S, CampaignSettings
 
@@ -227,7 +227,7 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
         guidance and heading loop; the object it returns is updated every guidance
         period instead of the mission guidance (its ``update(nav)`` returns the reference,
         a reference in phase ``DONE`` ends the flight): the flight modes a ground station
-        commands (:class:`campaigns.flight_modes.Navigator`). Without one the mission
+        commands (:class:`campaigns.sil.flight_modes.Navigator`). Without one the mission
         guidance is updated directly.
 
     Raises

@@ -63,8 +63,8 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
     """
     from aircraft.plant import Plant
 
-    from campaigns import sil
-    from campaigns.compare_controllers import comparison_spec
+    from campaigns.sil import loop as sil
+    from campaigns.experiments.compare_controllers import comparison_spec
     from campaigns.scenarios import resolve_scenario
     from campaigns.settings import CONTROLLERS, PLANT_DT_S, CampaignSettings
 

@@ -34,7 +34,7 @@ reference trajectory; every 10 Hz row of every completed run one sample):
 * **splits**: the pooled share and bound by guidance phase (log column ``phase``,
   :class:`guidance.waypoints.Phase`: approach, turn, straight, done) and by what served the
   step of the state's loop (``loop_long_kind`` for u, alpha, theta, q, h; ``loop_lat_kind``
-  for v, p, r, phi: hard QP, soft QP, feedback; :mod:`campaigns.loop_steps`), where the log
+  for v, p, r, phi: hard QP, soft QP, feedback; :mod:`campaigns.sil.loop_steps`), where the log
   has the column.
 * **verdict** against epsilon, per state (:data:`VERDICTS`): ``met`` (run-unit bound <=
   epsilon), ``met_if_independent`` (pooled bound <= epsilon < run-unit bound),
@@ -55,8 +55,8 @@ from pathlib import Path
 
 import numpy as np
 
-from campaigns.flight_log import atomic_write_text, read_log
-from campaigns.loop_steps import KIND_CODES
+from campaigns.sil.flight_log import atomic_write_text, read_log
+from campaigns.sil.loop_steps import KIND_CODES
 from campaigns.metrics import DEVIATION_BOUNDS
 from campaigns.records import COMPLETED, read_record, run_paths
 from campaigns.settings import LOG_DT_S, CampaignSettings, SettingsError
@@ -302,7 +302,7 @@ def check_guarantee(runs: CampaignRuns, confidence: float = DEFAULT_CONFIDENCE,
         f"from {runs_needed} runs at confidence {confidence:g}.",
         "The theory's premise is q drawn i.i.d. at every step on the linear model; a flight "
         "holds mass, speed and inertia fixed for the whole run (python -m "
-        "smpc_autopilot.validate checks both premises on the linear models).",
+        "scripts/validate_smpc.py checks both premises on the linear models).",
     ]
     exceeding = [name for name, e in states.items() if e["upper_bound"] > eps]
     if exceeding:

@@ -1,9 +1,10 @@
-"""``python -m campaigns.compare_guidance MISSION``: the paper's guidance, L1 and NPFG compared.
+"""``python -m campaigns.experiments.compare_guidance MISSION``: the paper's guidance, L1 and
+NPFG compared.
 
-    python -m campaigns.compare_guidance paddy --runs 2 --wind 1 5 8 --out DIR
+    python -m campaigns.experiments.compare_guidance paddy --runs 2 --wind 1 5 8 --out DIR
 
 Flies every law at every wind level with the same Monte Carlo draws
-(:mod:`campaigns.guidance_comparison`) and writes ``DIR/<law>-<wind>mps/`` (one campaign
+(:mod:`campaigns.experiments.guidance_comparison`) and writes ``DIR/<law>-<wind>mps/`` (one campaign
 each, resumable: rerun with the same ``--out`` to finish), ``DIR/guidance.json`` (one row
 per law and wind: runs, completed, CTE RMS and max on straights, overshoot, mission time,
 battery used, fallback share), ``DIR/guidance.md`` (the same as a table, with the reason
@@ -21,16 +22,16 @@ import sys
 import time
 from pathlib import Path
 
-from aircraft.cli import RaisingParser, UsageError
-from campaigns.guidance_comparison import (WIND_LEVELS_MPS, run_comparison, tracks_figure,
-                                           guidance_table)
+from campaigns.cli import RaisingParser, UsageError
+from campaigns.experiments.guidance_comparison import (WIND_LEVELS_MPS, guidance_table,
+                                                       run_comparison, tracks_figure)
 from campaigns.scenarios import MISSIONS, ScenarioError, resolve_scenario
 from campaigns.settings import CampaignSettings, SettingsError
 from guidance.laws import GUIDANCE_LAWS
 
 __all__ = ["main"]
 
-PROG = "campaigns.compare_guidance"
+PROG = "campaigns.experiments.compare_guidance"
 
 
 def _parser() -> RaisingParser:

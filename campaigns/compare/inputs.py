@@ -3,7 +3,7 @@
 A campaign folder is what ``python -m campaigns.run`` writes: ``campaign.toml`` (the
 settings), ``summary.json`` (one record per run: index, seed, drawn parameters, status and
 metrics) and ``runs/run_NNN.csv`` (the 10 Hz logs, read with
-:func:`campaigns.flight_log.read_log`). A single run CSV may stand alone; its record is the
+:func:`campaigns.sil.flight_log.read_log`). A single run CSV may stand alone; its record is the
 ``run_NNN.json`` next to it if there is one (else its metrics are computed from the log),
 and its settings are the ``campaign.toml`` of the campaign folder it lies in, if any.
 
@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from campaigns.flight_log import FlightLog, read_log
+from campaigns.sil.flight_log import FlightLog, read_log
 from campaigns.records import COMPLETED, run_paths
 from campaigns.settings import CampaignSettings, SettingsError
 

@@ -1,9 +1,11 @@
-"""``python -m campaigns.guarantee RESULTS_DIR``: the chance-constraint guarantee on a campaign.
+"""``python -m campaigns.experiments.guarantee RESULTS_DIR``: the chance-constraint guarantee on a
+campaign.
 
 Per Table III state: the share of 10 Hz samples outside the box, its one-sided
 Clopper-Pearson upper bound (samples pooled), runs with any sample outside and the bound with
 runs as the unit, the worst run, the split by guidance phase and by what served the loop
-step, and a verdict against epsilon (:mod:`campaigns.violations`). Writes the figure of the
+step, and a verdict against epsilon (:mod:`campaigns.experiments.violations`). Writes the figure
+of the
 per-run shares to ``RESULTS_DIR/figures/guarantee.png`` (``--figure`` elsewhere,
 ``--no-figure`` none); prints a table, or the JSON with ``--json``.
 
@@ -17,12 +19,12 @@ import json
 import sys
 from pathlib import Path
 
-from aircraft.cli import RaisingParser, UsageError
-from campaigns.violations import DEFAULT_CONFIDENCE, GuaranteeInputError
+from campaigns.cli import RaisingParser, UsageError
+from campaigns.experiments.violations import DEFAULT_CONFIDENCE, GuaranteeInputError
 
 __all__ = ["main", "build_parser"]
 
-PROG = "campaigns.guarantee"
+PROG = "campaigns.experiments.guarantee"
 
 
 def _fraction(text: str) -> float:
@@ -53,7 +55,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status."""
-    from campaigns.violations import check_guarantee, format_guarantee, load_campaign_runs
+    from campaigns.experiments.violations import (check_guarantee, format_guarantee,
+                                                  load_campaign_runs)
 
     try:
         args = build_parser().parse_args(argv)

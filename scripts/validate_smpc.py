@@ -1,4 +1,4 @@
-"""``python -m smpc_autopilot.validate``: the chance-constraint guarantee on the linear models.
+"""``python scripts/validate_smpc.py``: the chance-constraint guarantee on the linear models.
 
 A Monte Carlo of the closed loop on the cached design's own uncertain linear models, the
 theory's premise (:func:`smpc_autopilot.validation.linear_monte_carlo`): independent runs
@@ -8,8 +8,8 @@ step the share of runs outside Table III's box with its one-sided Clopper-Pearso
 bound, the same for the first QP's prediction flown open loop, and the share of steps whose
 hard QP was not solved.
 
-    python -m smpc_autopilot.validate [--runs 1000] [--steps 15] [--json] [--confidence 0.99]
-                                      [--seed 0] [--start-fraction 0.25] [--workers 0]
+    python scripts/validate_smpc.py [--runs 1000] [--steps 15] [--json] [--confidence 0.99]
+                                    [--seed 0] [--start-fraction 0.25] [--workers 0]
 
 Exit status: 0 done (whatever the verdicts), 2 bad input (one line on stderr).
 """
@@ -20,18 +20,18 @@ import json
 import sys
 from pathlib import Path
 
-from aircraft.cli import RaisingParser, UsageError
+from campaigns.cli import RaisingParser, UsageError
 
 __all__ = ["main", "build_parser", "format_linear_check"]
 
-PROG = "smpc_autopilot.validate"
+PROG = "validate_smpc.py"
 
 
 def build_parser() -> RaisingParser:
-    from .validation import LinearCheckSettings
+    from smpc_autopilot.validation import LinearCheckSettings
 
     d = LinearCheckSettings()
-    p = RaisingParser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[0])
+    p = RaisingParser(prog=f"python scripts/{PROG}", description=__doc__.split("\n\n")[0])
     p.add_argument("--runs", type=int, default=d.runs,
                    help=f"independent runs per premise (default {d.runs})")
     p.add_argument("--steps", type=int, default=d.steps,
@@ -90,7 +90,7 @@ def format_linear_check(result: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status."""
-    from .validation import LinearCheckError, LinearCheckSettings
+    from smpc_autopilot.validation import LinearCheckError, LinearCheckSettings
 
     try:
         args = build_parser().parse_args(argv)
@@ -110,9 +110,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
 
-    from .design import DEFAULT_CACHE_DIR, design_smpc
-    from .settings import SMPCSettings
-    from .validation import linear_monte_carlo
+    from smpc_autopilot.design import DEFAULT_CACHE_DIR, design_smpc
+    from smpc_autopilot.settings import SMPCSettings
+    from smpc_autopilot.validation import linear_monte_carlo
 
     design_settings = SMPCSettings()
     design = design_smpc(design_settings, cache_dir=args.cache_dir or DEFAULT_CACHE_DIR)

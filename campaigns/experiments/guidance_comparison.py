@@ -35,8 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
-from campaigns.flight_log import atomic_write_text, read_log
-from campaigns.loop_steps import pooled
+from aircraft.model import NOMINAL_AIRSPEED_MPS
+from campaigns.sil.flight_log import atomic_write_text, read_log
+from campaigns.sil.loop_steps import pooled
 from campaigns.metrics import STRAIGHT_PHASE
 from campaigns.records import COMPLETED, read_record, run_paths
 from campaigns.settings import CampaignSettings
@@ -360,13 +361,13 @@ def tracks_figure(out_dir: str | Path, base: CampaignSettings, laws: tuple[str, 
     import matplotlib.pyplot as plt
 
     from campaigns.figures import planned_path
-    from campaigns.sil import guidance_settings_for
+    from campaigns.sil.loop import guidance_settings_for
 
     out_dir = Path(out_dir)
     path = Path(path) if path is not None else out_dir / "tracks.png"
     north, east = planned_path(base.mission_path)
     points = list(zip(north.tolist(), east.tolist()))
-    diameter = 2.0 * guidance_settings_for(13.5).turn_radius_m
+    diameter = 2.0 * guidance_settings_for(NOMINAL_AIRSPEED_MPS).turn_radius_m
     zoom_label, centre, (first, _) = _zoom_center(points, diameter)
     cols = len(winds_mps)
     fig, axes = plt.subplots(2, cols, figsize=(5.2 * cols, 10.4), squeeze=False)

@@ -1,4 +1,4 @@
-"""``python -m campaigns.compare_controllers``: SMPC at 0.1 s against LQMPC at 0.01 s.
+"""``python -m campaigns.experiments.compare_controllers``: SMPC at 0.1 s against LQMPC at 0.01 s.
 
 The paper's comparison: the urban mission flown by both controllers with the same Q, R and
 horizon, nominal aircraft, a fixed-direction wind of 1 m/s plus turbulence. Writes to
@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from campaigns.flight_log import atomic_write_text
-from campaigns.loop_steps import KINDS, LOOPS, pooled, shares
+from campaigns.sil.flight_log import atomic_write_text
+from campaigns.sil.loop_steps import KINDS, LOOPS, pooled, shares
 from campaigns.metrics import DEVIATION_BOUNDS
 from campaigns.montecarlo import RunSpec, draw_run, run_seed
 from campaigns.scenarios import ScenarioError, resolve_scenario
@@ -34,7 +34,7 @@ from campaigns.settings import CONTROLLERS, CampaignSettings, SettingsError
 
 __all__ = ["compare", "comparison_table", "main"]
 
-PROG = "campaigns.compare_controllers"
+PROG = "campaigns.experiments.compare_controllers"
 
 
 def comparison_spec(settings: CampaignSettings, wind_mps: float) -> RunSpec:

@@ -1,52 +1,40 @@
-"""``python -m campaigns.compare REF NEW``: does NEW fly like REF, within tolerances?
+"""The comparison of two campaigns' flights, run pair by run pair, within tolerances.
 
-REF and NEW are campaign folders written by ``python -m campaigns.run`` (or two single run
-CSVs). Runs are paired by index and seed; for each pair:
+Runs are paired by index and seed; for each pair:
 
 * horizontal and vertical deviation between the two tracks, aligned by time and aligned by
-  progress along the planned path (:mod:`campaigns.compare_align`: a run that flies the same
+  progress along the planned path (:mod:`campaigns.compare.align`: a run that flies the same
   path a little later deviates under the first, not under the second);
 * difference in final progress along the planned path;
 * differences in straight-leg CTE RMS and maximum, in the share of samples outside Table
   III's box (worst state), in battery used, in simulated time, in waypoints reached; and
   the two runs' status (a run that completed in REF and failed in NEW fails the pair).
 
-The wall-clock columns of the logs (:data:`campaigns.flight_log.TIMING_COLUMNS`) and the
+The wall-clock columns of the logs (:data:`campaigns.sil.flight_log.TIMING_COLUMNS`) and the
 timing metrics of the records are never compared: they differ between identical runs.
-Tolerances come from ``--tolerances FILE`` (a ``[tolerances]`` table, see
-``campaigns/tolerances.toml`` for the defaults and :class:`Tolerances`).
-
-Prints one row per (run, metric) and a verdict. ``--report DIR`` also writes
-``DIR/report.md`` and one overlay figure per run pair, ``DIR/run_NNN.png`` (headless).
-
-Exit status: 0 every pair within tolerance, 1 some metric out of tolerance (the rows
-marked FAIL name the run and the metric), 2 bad input (missing folder or file, runs that
-cannot be paired, mismatched scenario, bad tolerances file): one line on stderr, nothing
-written.
+Tolerances: :class:`campaigns.compare.tolerances.Tolerances` (defaults in
+``campaigns/compare/tolerances.toml``). The command line is :mod:`campaigns.compare.cli`.
 """
 
 from __future__ import annotations
 
-import argparse
 import math
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from campaigns.compare_align import (TrackDeviation, path_aligned_deviation, path_progress,
+from campaigns.compare.align import (TrackDeviation, path_aligned_deviation, path_progress,
                                      resample_polyline, time_aligned_deviation)
-from campaigns.compare_inputs import (CampaignData, CompareInputError, RunData,
+from campaigns.compare.inputs import (CampaignData, RunData,
                                       check_same_scenario, load_input, pair_runs,
                                       planned_path_of)
-from campaigns.compare_tolerances import Tolerances, ToleranceError
+from campaigns.compare.tolerances import Tolerances
 from campaigns.metrics import DEVIATION_BOUNDS
 
 __all__ = ["MetricResult", "PairComparison", "Comparison", "compare_pair", "compare_inputs",
-           "compare_paths", "format_table", "differing_rows", "main", "TRACK_SPACING_M"]
+           "compare_paths", "format_table", "differing_rows", "TRACK_SPACING_M"]
 
-PROG = "campaigns.compare"
 
 #: Spacing of the stand-in planned path taken from REF's track when no mission file is
 #: known (two bare CSVs), m.
@@ -347,46 +335,3 @@ def verdict(comparison: Comparison) -> str:
             items += [f"{name} n/a" for name in undefined]
         parts.append(f"run {pair.index}: {', '.join(items)}")
     return f"FAIL: {len(failing)} of {n} run pairs out of tolerance; " + "; ".join(parts)
-
-
-# ---------------------------------------------------------------------------- CLI
-
-from aircraft.cli import RaisingParser as _Parser  # noqa: E402
-from aircraft.cli import UsageError  # noqa: E402,F401 - raised for bad input, exit 2
-
-
-def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[0])
-    p.add_argument("ref", metavar="REF", help="reference campaign folder (or run CSV)")
-    p.add_argument("new", metavar="NEW", help="new campaign folder (or run CSV)")
-    p.add_argument("--tolerances", metavar="FILE", default=None,
-                   help="TOML with a [tolerances] table (default campaigns/tolerances.toml)")
-    p.add_argument("--report", metavar="DIR", default=None,
-                   help="write DIR/report.md and overlay figures DIR/run_NNN.png")
-    return p
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Run the CLI; returns the exit status."""
-    try:
-        args = build_parser().parse_args(argv)
-        tol = (Tolerances.from_toml(args.tolerances) if args.tolerances is not None
-               else Tolerances.default())
-        report = Path(args.report) if args.report is not None else None
-        if report is not None and report.exists() and not report.is_dir():
-            raise UsageError(f"--report {report}: exists and is not a folder")
-        comparison = compare_paths(args.ref, args.new, tol)
-    except (UsageError, ToleranceError, CompareInputError) as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
-    print(format_table(comparison))
-    if report is not None:
-        from campaigns.compare_report import write_report
-
-        for path in write_report(comparison, report):
-            print(f"{PROG}: wrote {path}", file=sys.stderr)
-    return comparison.exit_code
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -12,16 +12,16 @@ import time
 
 import numpy as np
 
-from .autopilot import AttitudeReference, SMPCAutopilot
-from .design import design_smpc, loop_limits
-from .lqmpc import LQMPCAutopilot
-from .qp import LoopQP
-from .reduction import nonredundant_lower_bound
-from .sampling import draw_samples
-from .settings import SMPCSettings
-from .tightening import ConstraintSpec, first_step_input_rows, sampled_groups
-from .uncertainty import build_uncertain_models
-from .validation import simulate_loop
+from smpc_autopilot.autopilot import AttitudeReference, SMPCAutopilot
+from smpc_autopilot.design import design_smpc, loop_limits
+from smpc_autopilot.lqmpc import LQMPCAutopilot
+from smpc_autopilot.qp import LoopQP
+from smpc_autopilot.reduction import nonredundant_lower_bound
+from smpc_autopilot.sampling import draw_samples
+from smpc_autopilot.settings import SMPCSettings
+from smpc_autopilot.tightening import ConstraintSpec, first_step_input_rows, sampled_groups
+from smpc_autopilot.uncertainty import build_uncertain_models
+from smpc_autopilot.validation import simulate_loop
 
 __all__ = ["run_benchmarks", "format_benchmarks"]
 
@@ -195,7 +195,7 @@ def run_benchmarks(settings: SMPCSettings | None = None, models_provider=None,
     """All SMPC benchmarks at the given (default: the paper's) settings; see the module
     docstring. Returns a JSON-serializable dict."""
     settings = settings or SMPCSettings()
-    from .design import default_models_provider
+    from smpc_autopilot.design import default_models_provider
     provider = models_provider or default_models_provider()
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()

@@ -21,7 +21,7 @@ __all__ = ["COLUMNS", "TIMING_COLUMNS", "FlightLog", "atomic_write_text", "read_
 #: regulates (state minus the reference state), the quantities bounded by Table III.
 #: ``loop_long_kind`` and ``loop_lat_kind``: what served each loop's last step at or before
 #: the row, 0 hard QP, 1 soft QP, 2 linear feedback, -1 no autopilot
-#: (:mod:`campaigns.loop_steps`; counts over all steps are in the run record, not here).
+#: (:mod:`campaigns.sil.loop_steps`; counts over all steps are in the run record, not here).
 #: ``loop_long_kappa`` and ``loop_lat_kappa``: the reference governor's kappa of that step
 #: (1: the reference trajectory was admissible as it was; < 1: it was moved toward the
 #: measured state so that the hard QP stays feasible; :mod:`smpc_autopilot.autopilot`).

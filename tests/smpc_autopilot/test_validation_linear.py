@@ -1,18 +1,14 @@
-"""The guarantee check on the linear models (``python -m smpc_autopilot.validate``): the
+"""The guarantee check on the linear models (``python scripts/validate_smpc.py``): the
 one-sided Clopper-Pearson bound against known values, the Monte Carlo's counts, premises and
 seeding on the small synthetic design, its detection of violations, and the CLI."""
 
 import dataclasses
-import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 from scipy.stats import binom
 
 from campaigns.metrics import DEVIATION_BOUNDS
-from smpc_autopilot import validate
 from smpc_autopilot.validation import (LinearCheckError, LinearCheckSettings, PREMISES,
                                        clopper_pearson, clopper_pearson_upper,
                                        deviation_names, linear_monte_carlo, model_at)
@@ -140,44 +136,6 @@ def test_same_seed_same_result_whatever_the_workers(small_design):
         assert one[premise] == two[premise]
 
 
-def test_cli_json_on_small_runs(small_design, monkeypatch, capsys):
-    import smpc_autopilot.design
-
-    monkeypatch.setattr(smpc_autopilot.design, "design_smpc", lambda *a, **k: small_design)
-    assert validate.main(["--runs", "10", "--steps", "3", "--json", "--workers", "1"]) == 0
-    out = capsys.readouterr()
-    result = json.loads(out.out)
-    for premise in ("iid", "fixed"):
-        assert 0.0 <= result[premise]["infeasible_share"] <= 1.0
-        for name in DEVIATION_BOUNDS:
-            entry = result[premise]["states"][name]
-            assert 0.0 <= entry["violation_share"] <= entry["upper_bound"] <= 1.0
-    assert result["settings"]["runs"] == 10 and "design" in result
-    assert validate.main(["--runs", "5", "--steps", "2", "--workers", "1"]) == 0
-    text = capsys.readouterr().out
-    assert "iid: q drawn i.i.d. at every step" in text and "hard QP not solved" in text
-
-
-@pytest.mark.parametrize("argv,needle", [
-    (["--runs", "0"], "runs"), (["--runs", "many"], "--runs"), (["--steps", "-2"], "steps"),
-    (["--confidence", "1"], "confidence"), (["--confidence", "0"], "confidence"),
-    (["--start-fraction", "1.5"], "start-fraction"), (["--workers", "-1"], "--workers"),
-    (["--backend", "osqp"], "--backend"), (["--seed", "-3"], "seed"),
-])
-def test_cli_bad_input_exits_2_with_one_line(argv, needle, capsys):
-    assert validate.main(argv) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith("smpc_autopilot.validate: error:"), err
-    assert needle in err
-
-
 def test_settings_errors_name_the_field():
     with pytest.raises(LinearCheckError, match="start-fraction"):
         LinearCheckSettings(start_fraction=0.0)
-
-
-def test_module_entry_point_no_traceback():
-    proc = subprocess.run([sys.executable, "-m", "smpc_autopilot.validate", "--runs", "-1"],
-                          capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 2 and "Traceback" not in proc.stderr
-    assert proc.stderr.count("\n") == 1

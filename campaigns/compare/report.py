@@ -23,11 +23,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from campaigns.compare import (Comparison, PairComparison, differing_rows,  # noqa: E402
-                               table_rows, verdict)
-from campaigns.compare_align import PATH_WINDOW_M  # noqa: E402
-from campaigns.compare_align import deviation_profile  # noqa: E402
-from campaigns.flight_log import atomic_write_text  # noqa: E402
+from campaigns.compare.comparison import (Comparison, PairComparison, differing_rows,  # noqa: E402
+                                          table_rows, verdict)
+from campaigns.compare.align import PATH_WINDOW_M  # noqa: E402
+from campaigns.compare.align import deviation_profile  # noqa: E402
+from campaigns.sil.flight_log import atomic_write_text  # noqa: E402
 
 __all__ = ["write_report", "pair_figure", "report_markdown"]
 

@@ -3,7 +3,7 @@
 One frozen record, units in the field names, every value a non-negative number (``inf``
 reports a metric without gating it), loaded from a TOML file with one ``[tolerances]`` table;
 an unknown or ill-typed key is an error. The defaults are written out in
-``campaigns/tolerances.toml`` (a test checks that the file and this class agree).
+``campaigns/compare/tolerances.toml`` (a test checks that the file and this class agree).
 
 A pair of runs passes a metric when ``|new - ref| <= tolerance`` (deviations: when the
 deviation is at most the tolerance).
@@ -116,5 +116,5 @@ class Tolerances:
 
     @classmethod
     def default(cls) -> Tolerances:
-        """The tolerances of ``campaigns/tolerances.toml``."""
+        """The tolerances of ``campaigns/compare/tolerances.toml``."""
         return cls.from_toml(DEFAULT_TOLERANCES_PATH)

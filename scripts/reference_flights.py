@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from campaigns.flight_log import FlightLog, atomic_write_text, read_log
+from campaigns.sil.flight_log import FlightLog, atomic_write_text, read_log
 from campaigns.records import run_paths
 from campaigns.scenarios import MISSIONS, WIND_TO_DEG
 from campaigns.settings import CampaignSettings
