@@ -57,6 +57,23 @@ class DivergenceLimits:
     max_abs_theta_rad: float = 0.9
     min_airspeed_mps: float = 5.0
 
+    def __post_init__(self) -> None:
+        values = [getattr(self, f.name) for f in fields(self)]
+        if not all(isinstance(v, int | float) and math.isfinite(v) for v in values):
+            raise ValueError(f"divergence limits must be finite numbers, got {values!r}")
+        if not self.min_altitude_agl_m >= 0.0:
+            raise ValueError(f"min_altitude_agl_m must be >= 0, got {self.min_altitude_agl_m!r}")
+        if not -math.pi / 2 < self.min_alpha_rad < self.max_alpha_rad < math.pi / 2:
+            raise ValueError("min_alpha_rad, max_alpha_rad: expected -pi/2 < min < max < pi/2, "
+                             f"got {self.min_alpha_rad!r}, {self.max_alpha_rad!r}")
+        if not 0.0 < self.max_abs_phi_rad <= math.pi:
+            raise ValueError(f"max_abs_phi_rad must be in (0, pi], got {self.max_abs_phi_rad!r}")
+        if not 0.0 < self.max_abs_theta_rad < math.pi / 2:
+            raise ValueError(
+                f"max_abs_theta_rad must be in (0, pi/2), got {self.max_abs_theta_rad!r}")
+        if not self.min_airspeed_mps >= 0.0:
+            raise ValueError(f"min_airspeed_mps must be >= 0, got {self.min_airspeed_mps!r}")
+
 
 @dataclass(frozen=True)
 class PlantSettings:

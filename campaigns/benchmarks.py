@@ -74,7 +74,7 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
                                 seed=seed, runs=1, wind_to_deg=sc.wind_to_deg,
                                 max_sim_time_s=sim_time_s)
     spec = comparison_spec(settings, wind_mps=1.0)
-    sil.make_autopilot(controller, settings.controller_dt_s)  # load the design outside timing
+    sil.make_autopilot(settings)  # load the design outside timing
     sil.mission_for(settings.mission_path)
 
     start = time.perf_counter()

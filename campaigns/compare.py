@@ -40,7 +40,8 @@ from campaigns.compare_align import (TrackDeviation, path_aligned_deviation, pat
 from campaigns.compare_inputs import (CampaignData, CompareInputError, RunData,
                                       check_same_scenario, load_input, pair_runs,
                                       planned_path_of)
-from campaigns.compare_tolerances import Tolerances, ToleranceError
+from campaigns.compare_tolerances import Tolerances, load_tolerances
+from campaigns.config import SettingsError
 from campaigns.metrics import DEVIATION_BOUNDS
 
 __all__ = ["MetricResult", "PairComparison", "Comparison", "compare_pair", "compare_inputs",
@@ -370,13 +371,13 @@ def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status."""
     try:
         args = build_parser().parse_args(argv)
-        tol = (Tolerances.from_toml(args.tolerances) if args.tolerances is not None
+        tol = (load_tolerances(args.tolerances) if args.tolerances is not None
                else Tolerances.default())
         report = Path(args.report) if args.report is not None else None
         if report is not None and report.exists() and not report.is_dir():
             raise UsageError(f"--report {report}: exists and is not a folder")
         comparison = compare_paths(args.ref, args.new, tol)
-    except (UsageError, ToleranceError, CompareInputError) as exc:
+    except (UsageError, SettingsError, CompareInputError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     print(format_table(comparison))

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from campaigns.flight_log import FlightLog, read_log
 from campaigns.records import COMPLETED, run_paths
-from campaigns.settings import CampaignSettings, SettingsError
+from campaigns.settings import CampaignSettings, SettingsError, load_campaign
 
 __all__ = ["CompareInputError", "RunData", "CampaignData", "load_input", "pair_runs",
            "check_same_scenario", "planned_path_of", "TRACK_COLUMNS", "SCENARIO_FIELDS"]
@@ -136,7 +136,7 @@ def _read_track(path: Path, label: str) -> FlightLog:
 
 def _load_settings(path: Path, label: str) -> CampaignSettings:
     try:
-        return CampaignSettings.from_toml(path)
+        return load_campaign(path)
     except SettingsError as exc:
         raise CompareInputError(f"{label} {exc}") from None
 

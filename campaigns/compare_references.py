@@ -32,7 +32,7 @@ import numpy as np
 from campaigns.flight_log import FlightLog, atomic_write_text, read_log
 from campaigns.records import run_paths
 from campaigns.scenarios import MISSIONS, WIND_TO_DEG
-from campaigns.settings import CampaignSettings
+from campaigns.settings import CampaignSettings, load_campaign
 
 __all__ = ["REPO_ROOT", "REFERENCE_DIR", "REFERENCE_COLUMNS", "REFERENCE_RUNS",
            "REFERENCE_SEED", "MAX_LEG_M", "ShortMission", "SHORT_MISSIONS",
@@ -107,7 +107,7 @@ def store_reference(campaign: Path, dest: Path) -> Path:
     """Copy a campaign folder into ``dest`` as a reference: settings, summary and run
     records as written, run CSVs cut to :data:`REFERENCE_COLUMNS`. Built next to ``dest``
     and swapped in at the end, so an interrupted store leaves the old reference."""
-    settings = CampaignSettings.from_toml(campaign / "campaign.toml")
+    settings = load_campaign(campaign / "campaign.toml")
     tmp = dest.with_name(f".{dest.name}.tmp")
     if tmp.exists():
         shutil.rmtree(tmp)
@@ -142,7 +142,7 @@ def settings_for_checkout(reference: Path) -> CampaignSettings:
     """A reference's settings with ``mission_path`` pointing at this checkout's copy of its
     mission (``tests/reference/missions/<file>``): the stored path is the one of the
     machine that made the reference."""
-    settings = CampaignSettings.from_toml(reference / "campaign.toml")
+    settings = load_campaign(reference / "campaign.toml")
     local = reference.parent / "missions" / Path(settings.mission_path).name
     return dataclasses.replace(settings, mission_path=str(local))
 

@@ -1,8 +1,9 @@
 """Tolerances of the trajectory comparison (``python -m campaigns.compare``).
 
 One frozen record, units in the field names, every value a non-negative number (``inf``
-reports a metric without gating it), loaded from a TOML file with one ``[tolerances]`` table;
-an unknown or ill-typed key is an error. The defaults are written out in
+reports a metric without gating it), loaded from a TOML file with one ``[tolerances]`` table
+by :func:`load_tolerances` (the project's one reader, :mod:`campaigns.config`); an unknown
+or ill-typed key is an error. The defaults are written out in
 ``campaigns/tolerances.toml`` (a test checks that the file and this class agree).
 
 A pair of runs passes a metric when ``|new - ref| <= tolerance`` (deviations: when the
@@ -13,18 +14,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["DEFAULT_TOLERANCES_PATH", "Tolerances", "ToleranceError"]
+from campaigns.config import SettingsError, load_settings
+
+__all__ = ["DEFAULT_TOLERANCES_PATH", "Tolerances", "load_tolerances"]
 
 #: The default tolerances file, shipped with the package.
 DEFAULT_TOLERANCES_PATH = Path(__file__).resolve().parent / "tolerances.toml"
-
-
-class ToleranceError(ValueError):
-    """A tolerances file is unreadable, malformed, or a value is out of range."""
 
 
 @dataclass(frozen=True)
@@ -78,43 +76,24 @@ class Tolerances:
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
             if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ToleranceError(f"{field.name}: expected a number, got {value!r}")
+                raise SettingsError(f"{field.name}: expected a number, got {value!r}")
             if math.isnan(value) or value < 0:
-                raise ToleranceError(
+                raise SettingsError(
                     f"{field.name}: expected a number >= 0 (inf: not gated), got {value!r}")
-
-    @classmethod
-    def from_toml(cls, path: str | Path) -> Tolerances:
-        """Load a ``[tolerances]`` table; keys left out keep their default.
-
-        Raises
-        ------
-        ToleranceError
-            One line naming the file and the key (unknown key, wrong type, negative value).
-        """
-        path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise ToleranceError(f"{path}: no such tolerances file") from None
-        except OSError as exc:
-            raise ToleranceError(f"{path}: cannot read ({exc.strerror})") from None
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise ToleranceError(f"{path}: not valid TOML ({exc})") from None
-        if set(data) != {"tolerances"} or not isinstance(data["tolerances"], dict):
-            raise ToleranceError(f"{path}: expected exactly one [tolerances] table")
-        table = data["tolerances"]
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(table) - names)
-        if unknown:
-            raise ToleranceError(f"{path}: unknown key {unknown[0]!r} in [tolerances]")
-        try:
-            return cls(**{k: float(v) if isinstance(v, int) and not isinstance(v, bool)
-                          else v for k, v in table.items()})
-        except ToleranceError as exc:
-            raise ToleranceError(f"{path}: {exc}") from None
 
     @classmethod
     def default(cls) -> Tolerances:
         """The tolerances of ``campaigns/tolerances.toml``."""
-        return cls.from_toml(DEFAULT_TOLERANCES_PATH)
+        return load_tolerances(DEFAULT_TOLERANCES_PATH)
+
+
+def load_tolerances(path: str | Path) -> Tolerances:
+    """The ``[tolerances]`` table of the file at ``path`` (nothing else in it); keys left out
+    keep their default.
+
+    Raises
+    ------
+    campaigns.config.SettingsError
+        One line naming the file and the key (unknown key, wrong type, negative value).
+    """
+    return load_settings(path, Tolerances, "tolerances", only_table=True)

@@ -18,7 +18,8 @@ import time
 from pathlib import Path
 
 from campaigns.scenarios import MISSIONS, ScenarioError, resolve_scenario
-from campaigns.settings import CONTROLLERS, GUIDANCE_LAWS, CampaignSettings, SettingsError
+from campaigns.settings import (CONTROLLERS, GUIDANCE_LAWS, CampaignSettings, SettingsError,
+                                load_campaign)
 
 __all__ = ["main", "build_parser"]
 
@@ -75,7 +76,8 @@ def build_parser() -> argparse.ArgumentParser:
     pace.add_argument("--speedup", type=float, default=None, metavar="X",
                       help="with --mavlink: the runs fly X times faster than real time")
     p.add_argument("--config", metavar="TOML", default=None,
-                   help="take the settings from a campaign.toml (flags given override it)")
+                   help="take the settings from a campaign.toml: its [campaign], [plant], "
+                        "[guidance], [smpc] and [qp] tables (flags given override it)")
     # tests only: break run INDEX on purpose (its plant diverges) to exercise failure handling
     p.add_argument("--inject-divergence", type=int, default=None, help=argparse.SUPPRESS)
     return p
@@ -84,7 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _settings_from_args(args: argparse.Namespace) -> CampaignSettings:
     base: dict = {}
     if args.config is not None:
-        base = CampaignSettings.from_toml(args.config).__dict__.copy()
+        base = load_campaign(args.config).__dict__.copy()
         if args.scenario is not None:
             raise UsageError("give either SCENARIO or --config, not both")
     elif args.scenario is None:
@@ -142,15 +144,15 @@ def _check_out(out: Path, settings: CampaignSettings) -> None:
     toml = out / "campaign.toml"
     if toml.exists():
         try:
-            previous = CampaignSettings.from_toml(toml)
+            previous = load_campaign(toml)
         except SettingsError as exc:
             raise UsageError(f"cannot resume: {exc}") from None
         conflicts = settings.resume_conflicts(previous)
         if conflicts:
             name = conflicts[0]
             raise UsageError(
-                f"--out {out} holds a campaign with {name} = {getattr(previous, name)!r}, "
-                f"not {getattr(settings, name)!r}: use another --out"
+                f"--out {out} holds a campaign with {name} = {previous.flat()[name]!r}, "
+                f"not {settings.flat()[name]!r}: use another --out"
             )
 
 

@@ -67,7 +67,8 @@ def _telemetry_observer(settings: CampaignSettings, spec: RunSpec, request: Tele
     from campaigns.telemetry.observer import TelemetryObserver
 
     mission = sil.mission_for(settings.mission_path)
-    g = sil.guidance_settings_for(sil.NOMINAL_AIRSPEED_MPS * spec.speed_scale)
+    g = sil.guidance_settings_for(sil.NOMINAL_AIRSPEED_MPS * spec.speed_scale,
+                                  settings.guidance_settings)
     parameters = ParameterTable.from_settings(g, DEFAULT_LOITER_RADIUS_M)
     link = VehicleLink(url_for_run(request.url, spec.index), mission, parameters,
                        system_id=spec.index + 1, base_settings=g)
@@ -93,7 +94,7 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
     from campaigns import sil
 
     if design is not None:
-        sil.install_design(settings.controller, settings.controller_dt_s, design)
+        sil.install_design(settings, design)
     start = time.perf_counter()
     broken = fault is not None and fault.run_index == spec.index
     link = None
@@ -222,8 +223,7 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
             n = min(workers or default_workers(), len(todo))
             # each worker starts with the main process's design (sil is imported: todo)
             with ProcessPoolExecutor(max_workers=n, initializer=sil.install_design,
-                                     initargs=(settings.controller, settings.controller_dt_s,
-                                               design)) as pool:
+                                     initargs=(settings, design)) as pool:
                 futures = {pool.submit(execute_run, settings, spec, fault, telemetry): spec
                            for spec in todo}
                 for future in as_completed(futures):

@@ -1,22 +1,59 @@
 """Campaign settings: one frozen record that says everything needed to rerun a campaign.
 
 The settings are written to ``OUT/campaign.toml`` before the first run starts and are read
-back by ``python -m campaigns.run --config OUT/campaign.toml``; a resumed campaign must agree
-with them (see :func:`CampaignSettings.resume_conflicts`).
+back by ``python -m campaigns.run --config OUT/campaign.toml`` (:func:`load_campaign`); a
+resumed campaign must agree with them (see :func:`CampaignSettings.resume_conflicts`).
+
+``campaign.toml`` holds five tables, each written with every field (defaults included), so
+that the file alone reproduces the campaign's flights:
+
+``[campaign]``
+    The mission, the controller and its period, the Monte Carlo draw (seed, runs,
+    uncertainty, wind, turbulence), the time cap, the guidance law
+    (:class:`CampaignSettings`).
+``[plant]``, ``[plant.battery]``, ``[plant.limits]``
+    What the plant keeps for every run: the turbulence model, the battery's constants and
+    the divergence limits (:class:`CampaignPlantSettings`); the start point, airspeed,
+    mass, inertia and wind of a run are drawn or derived per run.
+``[guidance]``
+    :class:`guidance.settings.GuidanceSettings` but ``airspeed_mps`` and
+    ``guidance_period_s``, which the campaign sets: each run flies at 13.5 m/s x its speed
+    factor, and the SIL loop runs its guidance every 0.1 s. ``turn_rate_limit_dps`` is the
+    limit of the nominal run (checked against ``bank_limit_deg`` at 13.5 m/s); a run too
+    fast to reach it within its bank limit flies 90 % of what it can,
+    ``min(turn_rate_limit_dps, 0.9 g tan(bank_limit) / V)``
+    (:func:`campaigns.sil.guidance_settings_for`).
+``[smpc]``
+    :class:`smpc_autopilot.settings.SMPCSettings`, the offline design (the LQMPC takes its
+    weights, horizon, boxes and limits). ``dt_s`` is ``[campaign] controller_dt_s``: written
+    for completeness (the table is a whole design settings file for
+    ``scripts/design_smpc.py --settings``), left out it follows ``controller_dt_s``, and a
+    file whose ``dt_s`` differs is an error.
+``[qp]``
+    The online QP of the autopilot, SMPC or LQMPC (:class:`QPSettings`): the backend and
+    the loops that try the soft QP before the linear-feedback fallback.
+
+A table (or a key) left out keeps its defaults: the files written before a table existed
+(``tests/reference/*/campaign.toml``) read back as the campaigns they were.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
+from aircraft.battery import BatteryParameters
+from aircraft.plant import DivergenceLimits
+from campaigns.config import SettingsError, read_toml, settings_from_table, table_to_toml
 from guidance.laws import GUIDANCE_LAWS
+from guidance.settings import GuidanceSettings
+from smpc_autopilot.settings import SMPCSettings
 
 __all__ = ["CONTROLLERS", "GUIDANCE_LAWS", "WIND_DRAWS", "CampaignSettings", "SettingsError",
-           "PLANT_DT_S", "LOG_DT_S"]
+           "CampaignPlantSettings", "QPSettings", "TABLES", "load_campaign", "PLANT_DT_S",
+           "LOG_DT_S", "GUIDANCE_DT_S", "LOOPS", "TURBULENCE_MODELS"]
 
 #: Controllers the SIL loop can fly, and their own sampling period in s (the default
 #: ``controller_dt_s``): the SMPC of the paper runs at 0.1 s, the LQMPC needed 0.01 s.
@@ -31,10 +68,90 @@ WIND_DRAWS: tuple[str, ...] = ("symmetric", "fixed")
 PLANT_DT_S = 0.01
 #: Sampling period of the flight log, s (10 Hz).
 LOG_DT_S = 0.1
+#: Period of the guidance and the heading loop in the SIL loop, s.
+GUIDANCE_DT_S = 0.1
+
+#: The tables of ``campaign.toml``, in file order.
+TABLES: tuple[str, ...] = ("campaign", "plant", "guidance", "smpc", "qp")
+#: The autopilot's loops (the names :class:`QPSettings` ``soft_fallback`` takes).
+LOOPS: tuple[str, ...] = ("longitudinal", "lateral")
+#: JSBSim turbulence models a campaign may fly (``[plant] turbulence_model``).
+TURBULENCE_MODELS: tuple[str, ...] = ("milspec", "tustin")
+#: ``[guidance]`` fields the campaign sets itself, and why.
+GUIDANCE_SET_PER_RUN: dict[str, str] = {
+    "airspeed_mps": "set per run (13.5 m/s x the run's speed factor)",
+    "guidance_period_s": f"the SIL loop's guidance period, {GUIDANCE_DT_S} s",
+}
 
 
-class SettingsError(ValueError):
-    """A setting is out of range or a settings file is malformed (a user mistake)."""
+@dataclass(frozen=True)
+class CampaignPlantSettings:
+    """The plant settings a campaign keeps for all its runs (``[plant]``).
+
+    Attributes
+    ----------
+    turbulence_model : str
+        JSBSim turbulence model flown when ``[campaign] turbulence_w20_mps > 0``:
+        ``milspec`` (Dryden, MIL-F-8785C; the default) or ``tustin``
+        (:data:`TURBULENCE_MODELS`).
+    turbulence_severity : int
+        Milspec probability-of-exceedance index 1..7 of the high-altitude model (above
+        about 600 m; below, ``turbulence_w20_mps`` sets the intensity).
+    battery : BatteryParameters
+        The battery equation's constants (``[plant.battery]``, :mod:`aircraft.battery`).
+    limits : DivergenceLimits
+        Where a flight is declared diverged (``[plant.limits]``, :mod:`aircraft.plant`).
+    """
+
+    turbulence_model: str = "milspec"
+    turbulence_severity: int = 3
+    battery: BatteryParameters = field(default_factory=BatteryParameters)
+    limits: DivergenceLimits = field(default_factory=DivergenceLimits)
+
+    def __post_init__(self) -> None:
+        if self.turbulence_model not in TURBULENCE_MODELS:
+            raise SettingsError(f"turbulence_model: expected one of "
+                                f"{', '.join(TURBULENCE_MODELS)}, got {self.turbulence_model!r}")
+        if isinstance(self.turbulence_severity, bool) or not isinstance(
+                self.turbulence_severity, int) or not 1 <= self.turbulence_severity <= 7:
+            raise SettingsError(f"turbulence_severity: expected an integer in 1..7, "
+                                f"got {self.turbulence_severity!r}")
+        if not isinstance(self.battery, BatteryParameters):
+            raise SettingsError(f"battery: expected BatteryParameters, got {self.battery!r}")
+        if not isinstance(self.limits, DivergenceLimits):
+            raise SettingsError(f"limits: expected DivergenceLimits, got {self.limits!r}")
+
+
+@dataclass(frozen=True)
+class QPSettings:
+    """The online QP of the autopilot (``[qp]``; the SMPC's and the LQMPC's alike).
+
+    Attributes
+    ----------
+    backend : str
+        QP solver, a name of :data:`smpc_autopilot.qp.BACKENDS` (``piqp``, the default, or
+        ``daqp``).
+    soft_fallback : tuple of str
+        Loops (:data:`LOOPS`) that try the exact-penalty soft QP when the hard QP fails,
+        before the linear-feedback fallback; ``[]``: straight to the linear feedback.
+    """
+
+    backend: str = "piqp"
+    soft_fallback: tuple[str, ...] = LOOPS
+
+    def __post_init__(self) -> None:
+        from smpc_autopilot.qp import BACKENDS
+
+        if self.backend not in BACKENDS:
+            raise SettingsError(
+                f"backend: expected one of {', '.join(BACKENDS)}, got {self.backend!r}")
+        loops = tuple(self.soft_fallback) if isinstance(self.soft_fallback, list | tuple) \
+            else None
+        if loops is None or any(name not in LOOPS for name in loops) or len(set(loops)) != len(
+                loops):
+            raise SettingsError(f"soft_fallback: expected distinct loop names out of "
+                                f"{', '.join(LOOPS)}, got {self.soft_fallback!r}")
+        object.__setattr__(self, "soft_fallback", loops)
 
 
 def _is_multiple(value: float, step: float) -> bool:
@@ -88,6 +205,18 @@ class CampaignSettings:
     guidance : str
         The lateral guidance law (:data:`guidance.laws.GUIDANCE_LAWS`): ``paper`` (the
         default), ``l1`` (ArduPlane) or ``npfg`` (PX4).
+    plant : CampaignPlantSettings
+        The ``[plant]`` table: turbulence model, battery, divergence limits.
+    guidance_settings : GuidanceSettings
+        The ``[guidance]`` table (``guidance`` is the law's name): the guidance of the
+        nominal run, at 13.5 m/s; each run's is
+        :func:`campaigns.sil.guidance_settings_for` of it (module docstring).
+    smpc : SMPCSettings
+        The ``[smpc]`` table; its ``dt_s`` is always ``controller_dt_s`` (given without
+        one, or with another, the record takes ``controller_dt_s``: the autopilot has one
+        period; :func:`load_campaign` refuses a file whose two periods differ).
+    qp : QPSettings
+        The ``[qp]`` table: the online QP's backend and soft fallback.
     """
 
     scenario: str
@@ -104,6 +233,10 @@ class CampaignSettings:
     known_mass_scale: bool = False
     guidance: str = "paper"
     wind_draw: str = "symmetric"
+    plant: CampaignPlantSettings = field(default_factory=CampaignPlantSettings)
+    guidance_settings: GuidanceSettings = field(default_factory=GuidanceSettings)
+    smpc: SMPCSettings = field(default_factory=SMPCSettings)
+    qp: QPSettings = field(default_factory=QPSettings)
 
     def __post_init__(self) -> None:
         if not self.scenario:
@@ -116,8 +249,8 @@ class CampaignSettings:
                 and _is_multiple(self.controller_dt_s, PLANT_DT_S)
                 and self.controller_dt_s <= 1.0):
             raise SettingsError(
-                "controller-dt: expected a multiple of the plant step 0.01 s up to 1 s, "
-                f"got {self.controller_dt_s!r}"
+                "controller_dt_s (--controller-dt): expected a multiple of the plant step "
+                f"0.01 s up to 1 s, got {self.controller_dt_s!r}"
             )
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise SettingsError(f"seed: expected an integer >= 0, got {self.seed!r}")
@@ -130,13 +263,14 @@ class CampaignSettings:
             )
         if not (math.isfinite(self.wind_max_mps) and 0.0 <= self.wind_max_mps <= 20.0):
             raise SettingsError(
-                f"wind-max: expected a speed in [0, 20] m/s, got {self.wind_max_mps!r}"
-            )
+                f"wind_max_mps (--wind-max): expected a speed in [0, 20] m/s, "
+                f"got {self.wind_max_mps!r}")
         if not math.isfinite(self.wind_to_deg):
-            raise SettingsError(f"wind direction: expected degrees, got {self.wind_to_deg!r}")
+            raise SettingsError(f"wind_to_deg: expected degrees, got {self.wind_to_deg!r}")
         if not (math.isfinite(self.turbulence_w20_mps) and 0.0 <= self.turbulence_w20_mps <= 30.0):
             raise SettingsError(
-                f"turbulence: expected W20 in [0, 30] m/s, got {self.turbulence_w20_mps!r}")
+                f"turbulence_w20_mps (--turbulence): expected W20 in [0, 30] m/s, "
+                f"got {self.turbulence_w20_mps!r}")
         if not isinstance(self.known_mass_scale, bool):
             raise SettingsError(
                 f"known_mass_scale: expected true or false, got {self.known_mass_scale!r}")
@@ -148,64 +282,116 @@ class CampaignSettings:
                 f"wind_draw: expected one of {', '.join(WIND_DRAWS)}, got {self.wind_draw!r}")
         if not (math.isfinite(self.max_sim_time_s) and self.max_sim_time_s >= 0.0):
             raise SettingsError(
-                f"max-sim-time: expected seconds >= 0 (0: to mission end), "
+                f"max_sim_time_s (--max-sim-time): expected seconds >= 0 (0: to mission end), "
                 f"got {self.max_sim_time_s!r}"
             )
+        for name, kind in (("plant", CampaignPlantSettings), ("guidance_settings",
+                           GuidanceSettings), ("smpc", SMPCSettings), ("qp", QPSettings)):
+            if not isinstance(getattr(self, name), kind):
+                raise SettingsError(f"{name}: expected {kind.__name__}, "
+                                    f"got {getattr(self, name)!r}")
+        for key, why in GUIDANCE_SET_PER_RUN.items():
+            if getattr(self.guidance_settings, key) != getattr(GuidanceSettings(), key):
+                raise SettingsError(f"[guidance] {key}: {why}, not a campaign setting")
+        if self.smpc.dt_s != self.controller_dt_s:
+            object.__setattr__(self, "smpc", self.smpc.replace(dt_s=self.controller_dt_s))
 
     # ------------------------------------------------------------------ TOML
     def to_toml(self) -> str:
-        """The settings as a TOML document (one ``[campaign]`` table)."""
-        lines = ["# MH850 SIL campaign settings: rerun with",
-                 "#   python -m campaigns.run --config campaign.toml --out <dir>",
-                 "[campaign]"]
-        for field in dataclasses.fields(self):
-            value = getattr(self, field.name)
-            if isinstance(value, bool):
-                text = "true" if value else "false"
-            elif isinstance(value, (int, float)):
-                text = repr(value)
-            else:
-                text = '"' + str(value).replace("\\", "\\\\").replace('"', '\\"') + '"'
-            lines.append(f"{field.name} = {text}")
-        return "\n".join(lines) + "\n"
+        """The settings as a ``campaign.toml``: every table with every field (module
+        docstring), read back equal by :func:`load_campaign`."""
+        campaign = [f.name for f in dataclasses.fields(self) if f.name in _TABLE_FIELDS]
+        return "\n".join([
+            "# MH850 SIL campaign settings: rerun with",
+            "#   python -m campaigns.run --config campaign.toml --out <dir>",
+            table_to_toml("campaign", self, skip=tuple(campaign)),
+            table_to_toml("plant", self.plant),
+            "# the guidance of the nominal run (13.5 m/s): each run flies at 13.5 m/s x its",
+            "# speed factor and turns at min(turn_rate_limit_dps, 0.9 g tan(bank_limit_deg) / V);",
+            f"# {' and '.join(GUIDANCE_SET_PER_RUN)} are set by the campaign, not here",
+            table_to_toml("guidance", self.guidance_settings,
+                          skip=tuple(GUIDANCE_SET_PER_RUN)),
+            "# the offline SMPC design (and the LQMPC's weights); dt_s = controller_dt_s",
+            table_to_toml("smpc", self.smpc),
+            "# the autopilot's online QP",
+            table_to_toml("qp", self.qp),
+        ])
 
-    @classmethod
-    def from_toml(cls, path: str | Path) -> CampaignSettings:
-        """Load settings written by :meth:`to_toml`; an unknown or missing key is an error."""
-        path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text())
-        except OSError as exc:
-            raise SettingsError(f"{path}: cannot read ({exc.strerror})") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise SettingsError(f"{path}: not valid TOML ({exc})") from None
-        if set(data) != {"campaign"} or not isinstance(data["campaign"], dict):
-            raise SettingsError(f"{path}: expected exactly one [campaign] table")
-        table = data["campaign"]
-        names = {f.name: f for f in dataclasses.fields(cls)}
-        unknown = sorted(set(table) - set(names))
-        if unknown:
-            raise SettingsError(f"{path}: unknown key {unknown[0]!r} in [campaign]")
-        for required in ("scenario", "mission_path"):
-            if required not in table:
-                raise SettingsError(f"{path}: missing key {required!r} in [campaign]")
-        kwargs = {}
-        for key, value in table.items():
-            default = names[key].default
-            if isinstance(default, float) and isinstance(value, int) and not isinstance(
-                    value, bool):
-                value = float(value)
-            kwargs[key] = value
-        try:
-            return cls(**kwargs)
-        except SettingsError as exc:
-            raise SettingsError(f"{path}: {exc}") from None
+    def flat(self) -> dict:
+        """Every setting by its name in ``campaign.toml``: ``seed`` for ``[campaign]``,
+        ``smpc.horizon_steps``, ``plant.battery.capacity_mah`` for the other tables."""
+        out = {}
+
+        def walk(prefix: str, obj) -> None:
+            for f in dataclasses.fields(obj):
+                value = getattr(obj, f.name)
+                if dataclasses.is_dataclass(value):
+                    walk(f"{prefix}{f.name}.", value)
+                else:
+                    out[prefix + f.name] = value
+
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.name in _TABLE_FIELDS:
+                walk(f"{_TABLE_FIELDS[f.name]}.", value)
+            else:
+                out[f.name] = value
+        return out
 
     def resume_conflicts(self, previous: CampaignSettings) -> list[str]:
-        """Fields that differ from the campaign already in OUT (``runs`` may grow or shrink:
-        run i has the same draw whatever the number of runs)."""
-        return [
-            f.name for f in dataclasses.fields(self)
-            if f.name not in ("runs", "scenario") and getattr(self, f.name) != getattr(
-                previous, f.name)
-        ]
+        """Settings (names of :meth:`flat`, every table) that differ from the campaign
+        already in OUT (``runs`` may grow or shrink: run i has the same draw whatever the
+        number of runs)."""
+        mine, theirs = self.flat(), previous.flat()
+        return [name for name in mine if name not in ("runs", "scenario")
+                and mine[name] != theirs[name]]
+
+
+#: The fields of :class:`CampaignSettings` that are tables of their own, by table name.
+_TABLE_FIELDS: dict[str, str] = {"plant": "plant", "guidance_settings": "guidance",
+                                 "smpc": "smpc", "qp": "qp"}
+
+
+def load_campaign(path: str | Path) -> CampaignSettings:
+    """The campaign of a ``campaign.toml`` (:meth:`CampaignSettings.to_toml`).
+
+    ``[campaign]`` is required (with its ``scenario`` and ``mission_path``); a table or a
+    key left out keeps its default; ``[smpc] dt_s``, if given, must equal
+    ``[campaign] controller_dt_s``. Read by :func:`campaigns.config.settings_from_table`.
+
+    Raises
+    ------
+    SettingsError
+        One line naming the file, the table and the key (unknown table or key, wrong type,
+        out of range, the two periods disagreeing).
+    """
+    data = read_toml(path)
+    source = str(path)
+    unknown = sorted(set(data) - set(TABLES))
+    if unknown:
+        raise SettingsError(f"{source}: unknown table or key {unknown[0]!r} "
+                            f"(expected the tables {', '.join(f'[{t}]' for t in TABLES)})")
+    if "campaign" not in data:
+        raise SettingsError(f"{source}: missing table [campaign]")
+    guidance = data.get("guidance", {})
+    for key, why in GUIDANCE_SET_PER_RUN.items():
+        if isinstance(guidance, dict) and key in guidance:
+            raise SettingsError(f"{source}: [guidance] {key}: {why}, not a campaign setting")
+    tables = {
+        "plant": settings_from_table(CampaignPlantSettings, data.get("plant", {}),
+                                     source=source, name="plant"),
+        "guidance_settings": settings_from_table(
+            GuidanceSettings, guidance, source=source, name="guidance"),
+        "qp": settings_from_table(QPSettings, data.get("qp", {}), source=source, name="qp"),
+    }
+    smpc_table = data.get("smpc", {})
+    tables["smpc"] = settings_from_table(SMPCSettings, smpc_table, source=source,
+                                         name="smpc")
+    settings = settings_from_table(CampaignSettings, data["campaign"], source=source,
+                                   name="campaign", fixed=tables)
+    if isinstance(smpc_table, dict) and "dt_s" in smpc_table and (
+            tables["smpc"].dt_s != settings.controller_dt_s):
+        raise SettingsError(f"{source}: [smpc] dt_s = {tables['smpc'].dt_s} s disagrees with "
+                            f"[campaign] controller_dt_s = {settings.controller_dt_s} s (the "
+                            "autopilot has one period)")
+    return settings

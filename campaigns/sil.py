@@ -31,15 +31,13 @@ import numpy as np
 from campaigns.flight_log import COLUMNS, FlightLog
 from campaigns.loop_steps import NO_AUTOPILOT, LoopStepCounts, kind_code
 from campaigns.montecarlo import RunSpec
-from campaigns.settings import LOG_DT_S, PLANT_DT_S, CampaignSettings
+from campaigns.settings import GUIDANCE_DT_S, LOG_DT_S, PLANT_DT_S, CampaignSettings
 
 __all__ = ["Flight", "fly", "NOMINAL_AIRSPEED_MPS", "time_cap_s", "plant_settings_for",
            "guidance_settings_for", "make_autopilot", "prepare"]
 
 #: Trim airspeed of the paper, m/s (scaled per run by the speed factor).
 NOMINAL_AIRSPEED_MPS = 13.5
-#: Guidance and heading-loop period, s.
-GUIDANCE_DT_S = 0.1
 
 
 _COL = {name: i for i, name in enumerate(COLUMNS)}
@@ -89,45 +87,49 @@ def time_cap_s(settings: CampaignSettings, spec: RunSpec, mission) -> float:
     return 2.0 * path_length_m(mission) / speed + 600.0
 
 
-def _design_key(controller: str, dt_s: float) -> tuple:
-    return controller, round(dt_s, 6)
+def _design_key(settings: CampaignSettings) -> tuple:
+    """Key of the per-process design cache: the controller and every setting of its offline
+    design (``[smpc]``, whose ``dt_s`` is the controller's period)."""
+    return settings.controller, settings.smpc
 
 
-def design_for(controller: str, dt_s: float):
-    """The offline design this process flies ``controller`` at ``dt_s`` with (None for the
-    LQMPC, which has none); computed or read from the cache once per process."""
-    key = _design_key(controller, dt_s)
+def design_for(settings: CampaignSettings):
+    """The offline design this process flies the campaign's SMPC with
+    (``design_smpc(settings.smpc)``; None for the LQMPC, which has none); computed or read
+    from the cache once per process."""
+    key = _design_key(settings)
     if key not in _DESIGNS:
-        make_autopilot(controller, dt_s)
+        if settings.controller == "smpc":
+            from smpc_autopilot.design import design_smpc
+
+            _DESIGNS[key] = design_smpc(settings.smpc)
+        else:
+            _DESIGNS[key] = None
     return _DESIGNS[key]
 
 
-def install_design(controller: str, dt_s: float, design) -> None:
-    """Use ``design`` for ``controller`` at ``dt_s`` in this process (a campaign's workers
+def install_design(settings: CampaignSettings, design) -> None:
+    """Use ``design`` for the campaign ``settings`` in this process (a campaign's workers
     get the design its main process computed, so that no worker computes or reads it)."""
-    _DESIGNS[_design_key(controller, dt_s)] = design
+    _DESIGNS[_design_key(settings)] = design
 
 
-def make_autopilot(controller: str, dt_s: float):
-    """A fresh autopilot (fresh solver state: a run never depends on the runs before it in
-    the same worker); the offline design is loaded once per process, unless the campaign
-    installed it (:func:`install_design`)."""
-    key = _design_key(controller, dt_s)
-    if key not in _DESIGNS:
-        if controller == "smpc":
-            from smpc_autopilot.design import design_smpc
-            from smpc_autopilot.settings import SMPCSettings
-
-            _DESIGNS[key] = design_smpc(SMPCSettings(dt_s=dt_s))
-        else:
-            _DESIGNS[key] = None
-    if controller == "smpc":
+def make_autopilot(settings: CampaignSettings):
+    """A fresh autopilot for the campaign: its controller at its period with its ``[smpc]``
+    design and ``[qp]`` options (fresh solver state: a run never depends on the runs before
+    it in the same worker); the offline design is loaded once per process, unless the
+    campaign installed it (:func:`install_design`)."""
+    design = design_for(settings)
+    qp = settings.qp
+    if settings.controller == "smpc":
         from smpc_autopilot.autopilot import SMPCAutopilot
 
-        return SMPCAutopilot(_DESIGNS[key])
+        return SMPCAutopilot(design, backend=qp.backend, soft_fallback=qp.soft_fallback)
     from smpc_autopilot.lqmpc import LQMPCAutopilot
 
-    return LQMPCAutopilot(dt_s=dt_s)  # linearizes the nominal model: about 1 s per run
+    # linearizes the nominal model: about 1 s per run
+    return LQMPCAutopilot(settings.smpc, dt_s=settings.controller_dt_s, backend=qp.backend,
+                          soft_fallback=qp.soft_fallback)
 
 
 @functools.lru_cache(maxsize=64)
@@ -162,26 +164,33 @@ def trim_schedule_at_mass(mass_scale: float):
                         u_long=np.array([r[2] for r in rows]))
 
 
-def guidance_settings_for(airspeed_mps: float):
-    """The default guidance at the run's cruise airspeed; the heading reference's turn-rate
-    limit is lowered to 90 % of what the bank limit allows when a fast run cannot reach
-    the default 20 deg/s (``g tan(30 deg) / V`` is 18.5 deg/s at 17.5 m/s)."""
+def guidance_settings_for(airspeed_mps: float, base=None):
+    """The campaign's guidance ``base`` (its ``[guidance]`` table, the nominal run's; default
+    :class:`~guidance.settings.GuidanceSettings`) at the run's cruise airspeed ``V``: the
+    heading reference's turn-rate limit is the base's where the bank limit reaches it, and
+    90 % of what the bank limit allows where a fast run cannot,
+    ``min(base.turn_rate_limit_dps, 0.9 g tan(bank_limit_deg) / V)`` (the default 20 deg/s
+    becomes 16.7 deg/s at 17.5 m/s, where ``g tan(30 deg) / V`` is 18.5 deg/s)."""
+    import dataclasses
+
     from guidance.settings import GuidanceSettings
 
-    base = GuidanceSettings()
-    reachable = math.degrees(GuidanceSettings(airspeed_mps=airspeed_mps,
-                                              turn_rate_limit_dps=1.0).max_turn_rate_radps)
-    return GuidanceSettings(airspeed_mps=airspeed_mps,
-                            turn_rate_limit_dps=min(base.turn_rate_limit_dps, 0.9 * reachable))
+    base = base if base is not None else GuidanceSettings()
+    reachable = math.degrees(dataclasses.replace(
+        base, airspeed_mps=airspeed_mps, turn_rate_limit_dps=1.0).max_turn_rate_radps)
+    return dataclasses.replace(base, airspeed_mps=airspeed_mps, turn_rate_limit_dps=min(
+        base.turn_rate_limit_dps, 0.9 * reachable))
 
 
 def plant_settings_for(settings: CampaignSettings, spec: RunSpec, mission):
     """Plant start: at the first waypoint (its altitude above home taken as the altitude, so
     every mission starts at the paper's h0 = 100 m), heading for the second, trimmed at
-    13.5 m/s x speed factor; north/east about the mission's home."""
+    13.5 m/s x speed factor; north/east about the mission's home; the campaign's battery,
+    divergence limits and turbulence model (``[plant]``)."""
     from aircraft.plant import PlantSettings
     from aircraft.wind import WindSettings
 
+    plant = settings.plant
     wp0, wp1 = mission.waypoints[0], mission.waypoints[1]
     heading = math.degrees(math.atan2(wp1.east_m - wp0.east_m, wp1.north_m - wp0.north_m))
     return PlantSettings(
@@ -191,9 +200,12 @@ def plant_settings_for(settings: CampaignSettings, spec: RunSpec, mission):
         origin_height_m=mission.home_altitude_m, mass_scale=spec.mass_scale,
         inertia_scale=spec.inertia_scale,
         wind=WindSettings(toward_deg=spec.wind_to_deg, intensity_mps=spec.wind_mps,
-                          turbulence="milspec" if settings.turbulence_w20_mps > 0 else "none",
+                          turbulence=(plant.turbulence_model if settings.turbulence_w20_mps > 0
+                                      else "none"),
                           turbulence_wind_20ft_mps=settings.turbulence_w20_mps,
+                          turbulence_severity=plant.turbulence_severity,
                           turbulence_seed=spec.turbulence_seed),
+        battery=plant.battery, limits=plant.limits,
     )
 
 
@@ -203,7 +215,7 @@ def prepare(settings: CampaignSettings):
     compute a missing design); returns the design, which the campaign ships to its
     workers (:func:`install_design`)."""
     mission_for(settings.mission_path)
-    return design_for(settings.controller, settings.controller_dt_s)
+    return design_for(settings)
 
 
 def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
@@ -213,7 +225,8 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
     Parameters
     ----------
     settings : CampaignSettings
-        Mission, controller and its period, turbulence, time cap.
+        Mission, controller and its period, turbulence, time cap; the plant's, guidance's,
+        design's and QP's tables.
     spec : RunSpec
         The run's drawn parameters.
     fault : str, optional
@@ -243,14 +256,14 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
     from smpc_autopilot.autopilot import AttitudeReference
 
     mission = mission_for(settings.mission_path)
-    gsettings = guidance_settings_for(NOMINAL_AIRSPEED_MPS * spec.speed_scale)
+    gsettings = guidance_settings_for(NOMINAL_AIRSPEED_MPS * spec.speed_scale,
+                                      settings.guidance_settings)
     plant = Plant(plant_settings_for(settings, spec, mission))
     guidance = (WaypointGuidance(mission, gsettings) if settings.guidance == "paper"
                 else make_guidance(settings.guidance, mission, gsettings))
     heading = HeadingLoop(gsettings)
     steer = guidance if navigator is None else navigator(guidance, heading)
-    autopilot = (make_autopilot(settings.controller, settings.controller_dt_s)
-                 if fault is None else None)
+    autopilot = make_autopilot(settings) if fault is None else None
     if settings.known_mass_scale and getattr(autopilot, "trim_schedule", None) is not None:
         autopilot.trim_schedule = trim_schedule_at_mass(spec.mass_scale)
 

@@ -59,7 +59,7 @@ from campaigns.flight_log import atomic_write_text, read_log
 from campaigns.loop_steps import KIND_CODES
 from campaigns.metrics import DEVIATION_BOUNDS
 from campaigns.records import COMPLETED, read_record, run_paths
-from campaigns.settings import LOG_DT_S, CampaignSettings, SettingsError
+from campaigns.settings import LOG_DT_S, SettingsError, load_campaign
 from guidance.waypoints import Phase
 from smpc_autopilot.settings import SMPCSettings
 from smpc_autopilot.validation import clopper_pearson_upper
@@ -124,7 +124,7 @@ def load_campaign_runs(folder: str | Path) -> CampaignRuns:
     if toml.is_file():
         # the campaign's own runs, as its summary counts them (a folder may hold more)
         try:
-            planned = CampaignSettings.from_toml(toml).runs
+            planned = load_campaign(toml).runs
         except SettingsError as exc:
             raise GuaranteeInputError(str(exc)) from None
         paths = [p for p in (run_paths(folder, i)[1] for i in range(planned)) if p.is_file()]

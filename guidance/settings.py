@@ -1,7 +1,8 @@
 """Guidance settings: every parameter of the waypoint guidance and the heading loop.
 
-One frozen record, units in the field names, ranges checked at construction, loadable from
-TOML (an unknown key is an error). The defaults are those of the MH850 at its cruise point:
+One frozen record, units in the field names, ranges checked at construction; read from the
+``[guidance]`` table of a TOML file by :func:`campaigns.config.load_settings` (an unknown key
+is an error). The defaults are those of the MH850 at its cruise point:
 13.5 m/s, 100 m above home, a 30 deg bank limit (minimum turn radius
 ``V**2 / (g tan 30 deg) = 32.2 m``) and the paper's 20 m proximity radius.
 """
@@ -10,9 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass
-from pathlib import Path
 
 __all__ = ["GRAVITY_MPS2", "LEG_TOLERANCE_M", "GuidanceSettings", "SettingsError"]
 
@@ -195,49 +194,3 @@ class GuidanceSettings:
     def min_turn_radius_m(self) -> float:
         """Radius of a turn at the bank limit and cruise airspeed, ``V**2 / (g tan phi)``, m."""
         return self.airspeed_mps / self.max_turn_rate_radps
-
-    @classmethod
-    def from_mapping(cls, values: dict, source: str = "settings") -> GuidanceSettings:
-        """Build from a mapping of field names; ``source`` names it in error messages.
-
-        Raises
-        ------
-        SettingsError
-            One line naming ``source`` and the key: unknown key, or a value out of range.
-        """
-        names = {f.name for f in dataclasses.fields(cls)}
-        for key in values:
-            if key not in names:
-                raise SettingsError(f"{source}: {key}: unknown guidance setting")
-        try:
-            return cls(**values)
-        except SettingsError as exc:
-            raise SettingsError(f"{source}: {exc}") from None
-
-    @classmethod
-    def from_toml(cls, path: str | Path) -> GuidanceSettings:
-        """Read settings from a TOML file of ``name = value`` lines (missing keys default).
-
-        Raises
-        ------
-        SettingsError
-            One line naming the file and the key or the TOML problem.
-        """
-        path = Path(path)
-        try:
-            with path.open("rb") as handle:
-                values = tomllib.load(handle)
-        except OSError as exc:
-            raise SettingsError(f"{path}: cannot read ({exc.strerror})") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise SettingsError(f"{path}: invalid TOML ({exc})") from None
-        return cls.from_mapping(values, str(path))
-
-    def to_toml(self) -> str:
-        """The settings as TOML text that :meth:`from_toml` reads back identically."""
-        lines = []
-        for field in dataclasses.fields(self):
-            value = getattr(self, field.name)
-            text = str(value).lower() if isinstance(value, bool) else repr(float(value))
-            lines.append(f"{field.name} = {text}")
-        return "\n".join(lines) + "\n"

@@ -25,7 +25,9 @@ class _Parser(argparse.ArgumentParser):
 
 def main(argv=None) -> int:
     p = _Parser(description=__doc__.splitlines()[0])
-    p.add_argument("--settings", type=Path, help="TOML file with SMPCSettings fields")
+    p.add_argument("--settings", type=Path,
+                   help="TOML file with an [smpc] table of SMPCSettings fields "
+                        "(a campaign.toml is one)")
     p.add_argument("--epsilon", type=float)
     p.add_argument("--delta", type=float)
     p.add_argument("--horizon", type=int)
@@ -39,10 +41,13 @@ def main(argv=None) -> int:
     p.add_argument("--json", action="store_true", help="print the JSON record")
     args = p.parse_args(argv)
 
+    from campaigns.config import SettingsError as FileError
+    from campaigns.config import load_settings
     from smpc_autopilot.settings import SettingsError, SMPCSettings
 
     try:
-        settings = SMPCSettings.from_toml(args.settings) if args.settings else SMPCSettings()
+        settings = (load_settings(args.settings, SMPCSettings, "smpc") if args.settings
+                    else SMPCSettings())
         changes = {}
         for arg, field in (("epsilon", "epsilon"), ("delta", "delta"), ("horizon", "horizon_steps"),
                            ("samples", "sample_count_override"), ("reduction", "reduction_method"),
@@ -52,7 +57,7 @@ def main(argv=None) -> int:
                 changes[field] = val
         if changes:
             settings = settings.replace(**changes)
-    except SettingsError as exc:
+    except (SettingsError, FileError) as exc:
         sys.stderr.write(f"design_smpc: {exc}\n")
         return 2
 

@@ -38,7 +38,8 @@ from aircraft.cli import OneLineParser, fail  # noqa: E402
 def _parser() -> OneLineParser:
     p = OneLineParser(prog="embedded_check.py",
                       description="Generated C step: host check, AVR size, simavr cycles.")
-    p.add_argument("--settings", help="SMPC design settings TOML (default: the defaults)")
+    p.add_argument("--settings",
+                   help="SMPC design settings TOML, an [smpc] table (default: the defaults)")
     p.add_argument("--mission", default="paddy", help="campaigns/<mission>.plan")
     p.add_argument("--sim-time-s", type=float, default=60.0)
     p.add_argument("--seed", type=int, default=7)
@@ -56,9 +57,11 @@ def check(args) -> dict:
     from smpc_autopilot import embedded as emb
     from smpc_autopilot.codegen import CodegenSettings, generate
     from smpc_autopilot.design import design_smpc
+    from campaigns.config import load_settings
     from smpc_autopilot.settings import SMPCSettings
 
-    settings = SMPCSettings.from_toml(args.settings) if args.settings else SMPCSettings()
+    settings = (load_settings(args.settings, SMPCSettings, "smpc") if args.settings
+                else SMPCSettings())
     kw = {k: v for k, v in (("max_iterations", args.max_iterations),
                             ("soft_iterations", args.soft_iterations)) if v is not None}
     cs = CodegenSettings(**kw)

@@ -25,7 +25,7 @@ PROG = "guidance_table"
 
 def load(folder: Path) -> tuple[str, list[dict]]:
     """The mission's name and the rows of ``folder/guidance.json``."""
-    from campaigns.settings import CampaignSettings, SettingsError
+    from campaigns.settings import SettingsError, load_campaign
 
     path = folder / "guidance.json"
     try:
@@ -39,7 +39,7 @@ def load(folder: Path) -> tuple[str, list[dict]]:
         raise UsageError(f"{path}: expected a list of rows")
     tomls = sorted(folder.glob("*/campaign.toml"))
     try:
-        name = CampaignSettings.from_toml(tomls[0]).scenario if tomls else folder.name
+        name = load_campaign(tomls[0]).scenario if tomls else folder.name
     except SettingsError as exc:
         raise UsageError(str(exc)) from None
     return name, rows

@@ -25,6 +25,8 @@ if str(_ROOT) not in sys.path:  # run from a checkout without installing
 
 from guidance.kinematic import crosswind, fly_mission  # noqa: E402
 from guidance.mission_files import MissionFileError, load_mission  # noqa: E402
+from campaigns.config import SettingsError as FileError  # noqa: E402
+from campaigns.config import load_settings  # noqa: E402
 from guidance.settings import GuidanceSettings, SettingsError  # noqa: E402
 
 PROG = "plot_mission.py"
@@ -102,14 +104,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--loop", action="store_true",
                         help="repeat the mission (flies twice its nominal time)")
     parser.add_argument("--settings", type=Path, default=None, metavar="TOML",
-                        help="guidance settings file")
+                        help="guidance settings file: a [guidance] table of "
+                             "GuidanceSettings fields")
     args = parser.parse_args(argv)
     path = mission_path(args.mission)
     try:
-        settings = (GuidanceSettings.from_toml(args.settings) if args.settings
-                    else GuidanceSettings())
+        settings = (load_settings(args.settings, GuidanceSettings, "guidance")
+                    if args.settings else GuidanceSettings())
         mission = load_mission(path, min_leg_m=settings.proximity_radius_m)
-    except (MissionFileError, SettingsError) as exc:
+    except (MissionFileError, SettingsError, FileError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     name = args.mission if args.mission in MISSIONS else path.stem

@@ -724,12 +724,16 @@ def main(argv=None) -> int:
     """``python -m smpc_autopilot.codegen [--settings TOML] [--out DIR]``."""
     from aircraft.cli import OneLineParser, fail
 
+    # the project's one settings reader (stdlib only; a CLI, not the library, imports it)
+    from campaigns.config import load_settings
+
     from .design import design_smpc
     from .settings import SettingsError, SMPCSettings
 
     p = OneLineParser(prog="python -m smpc_autopilot.codegen",
                       description="Generate the SMPC step as C99 for the autopilot chip.")
-    p.add_argument("--settings", help="design settings TOML (default: the defaults)")
+    p.add_argument("--settings", help="design settings TOML, an [smpc] table (default: the "
+                   "defaults)")
     p.add_argument("--out", default="build/mh850_c", help="output folder")
     p.add_argument("--max-iterations", type=int, default=CodegenSettings.max_iterations)
     p.add_argument("--soft-iterations", type=int, default=CodegenSettings.soft_iterations)
@@ -737,7 +741,8 @@ def main(argv=None) -> int:
     try:
         cs = CodegenSettings(max_iterations=args.max_iterations,
                              soft_iterations=args.soft_iterations)
-        settings = SMPCSettings.from_toml(args.settings) if args.settings else SMPCSettings()
+        settings = (load_settings(args.settings, SMPCSettings, "smpc") if args.settings
+                    else SMPCSettings())
     except (SettingsError, ValueError) as exc:
         fail(f"codegen: {exc}")
     design = design_smpc(settings)

@@ -1,4 +1,5 @@
-"""Settings of the offline SMPC design (frozen, validated, loadable from TOML).
+"""Settings of the offline SMPC design (frozen, validated; read from the ``[smpc]`` table of a
+TOML file by :func:`campaigns.config.load_settings`).
 
 Every number of the paper's Tables I-III and of its probabilistic design lives here, SI units,
 state order ``("u", "alpha", "theta", "q", "h")`` (longitudinal) and ``("v", "p", "r", "phi")``
@@ -9,9 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass
-from pathlib import Path
 
 __all__ = ["SMPCSettings", "SettingsError", "LONG_STATES", "LAT_STATES", "TABLE_II_LONG",
            "TABLE_II_LAT", "MEASURED_NOISE_LONG", "MEASURED_NOISE_LAT"]
@@ -221,29 +220,3 @@ class SMPCSettings:
     def replace(self, **changes) -> "SMPCSettings":
         """A copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)
-
-    @classmethod
-    def from_dict(cls, data: dict, source: str = "settings") -> "SMPCSettings":
-        """Build from a dict; an unknown key is an error."""
-        known = {f.name for f in dataclasses.fields(cls)}
-        for key in data:
-            if key not in known:
-                raise SettingsError(f"{source}: unknown setting {key!r}")
-        return cls(**data)
-
-    @classmethod
-    def from_toml(cls, path: str | Path) -> "SMPCSettings":
-        """Load from a TOML file (top level or an ``[smpc]`` table); unknown keys are errors."""
-        path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text())
-        except OSError as exc:
-            raise SettingsError(f"{path}: cannot read ({exc.strerror})") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise SettingsError(f"{path}: invalid TOML ({exc})") from None
-        if "smpc" in data and isinstance(data["smpc"], dict):
-            data = data["smpc"]
-        try:
-            return cls.from_dict(data, source=str(path))
-        except TypeError as exc:
-            raise SettingsError(f"{path}: {exc}") from None

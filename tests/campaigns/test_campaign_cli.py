@@ -21,7 +21,7 @@ from campaigns.loop_steps import KIND_CODES, KINDS, LOOPS
 from campaigns.metrics import DEVIATION_BOUNDS
 from campaigns.montecarlo import draw_runs
 from campaigns.run import main
-from campaigns.settings import CampaignSettings
+from campaigns.settings import load_campaign
 
 
 REPO = Path(__file__).resolve().parents[2]
@@ -102,7 +102,7 @@ def test_layout_summary_and_metrics(pool_campaign, short_mission):
     assert code == 0
     names = sorted(p.name for p in (out / "runs").iterdir())
     assert names == [f"run_{i:03d}.{ext}" for i in range(RUNS) for ext in ("csv", "json")]
-    settings = CampaignSettings.from_toml(out / "campaign.toml")
+    settings = load_campaign(out / "campaign.toml")
     assert settings.runs == RUNS and settings.seed == 5
     assert settings.mission_path == str(Path(short_mission).resolve())
     summary = json.loads((out / "summary.json").read_text())

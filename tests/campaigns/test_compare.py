@@ -22,12 +22,13 @@ import pytest
 from campaigns.compare import compare_paths, main
 from campaigns.compare_align import (deviation_profile, path_aligned_deviation,
                                      path_progress, time_aligned_deviation)
-from campaigns.compare_tolerances import DEFAULT_TOLERANCES_PATH, Tolerances, ToleranceError
+from campaigns.compare_tolerances import DEFAULT_TOLERANCES_PATH, Tolerances, load_tolerances
+from campaigns.config import SettingsError
 from campaigns.flight_log import COLUMNS, TIMING_COLUMNS, FlightLog, atomic_write_text, read_log
 from campaigns.metrics import DEVIATION_BOUNDS, STRAIGHT_PHASE, compute_metrics
 from campaigns.montecarlo import draw_runs
 from campaigns.records import COMPLETED, FAILED, RunRecord, run_paths, write_summary
-from campaigns.settings import CampaignSettings
+from campaigns.settings import CampaignSettings, load_campaign
 
 REPO = Path(__file__).resolve().parents[2]
 SPEED_MPS = 13.5
@@ -115,7 +116,7 @@ def modified_copy(src: Path, dst: Path, index: int, change, status=COMPLETED) ->
     """Copy a campaign and replace run ``index``'s log by ``change(log)`` (metrics, record
     and summary rewritten from it, as the runner would)."""
     shutil.copytree(src, dst)
-    settings = CampaignSettings.from_toml(dst / "campaign.toml")
+    settings = load_campaign(dst / "campaign.toml")
     csv_path, json_path = run_paths(dst, index)
     log = change(read_log(csv_path))
     log.write_csv(csv_path)
@@ -227,13 +228,13 @@ def test_profile_is_nan_where_the_other_track_has_no_sample_in_the_window():
 # ---------------------------------------------------------------------------- tolerances
 
 def test_default_file_matches_the_dataclass():
-    assert Tolerances.from_toml(DEFAULT_TOLERANCES_PATH) == Tolerances()
+    assert load_tolerances(DEFAULT_TOLERANCES_PATH) == Tolerances()
 
 
 def test_tolerances_partial_file_and_errors(tmp_path):
     path = tmp_path / "tol.toml"
     path.write_text("[tolerances]\nmission_time_s = 5\nprogress_m = inf\n")
-    tol = Tolerances.from_toml(path)
+    tol = load_tolerances(path)
     assert tol.mission_time_s == 5.0 and math.isinf(tol.progress_m)
     assert tol.cte_rms_m == Tolerances().cte_rms_m
     for text, word in [("[tolerances]\nfoo_m = 1\n", "foo_m"),
@@ -242,8 +243,8 @@ def test_tolerances_partial_file_and_errors(tmp_path):
                        ("[other]\ncte_rms_m = 1\n", "[tolerances]"),
                        ("[tolerances\n", "TOML")]:
         path.write_text(text)
-        with pytest.raises(ToleranceError, match=word.replace("[", r"\[")):
-            Tolerances.from_toml(path)
+        with pytest.raises(SettingsError, match=word.replace("[", r"\[")):
+            load_tolerances(path)
 
 
 # ---------------------------------------------------------------------------- comparisons
@@ -388,11 +389,11 @@ def _bad_inputs(campaign: Path, tmp: Path):
     bad_csv = tmp / "bad_csv"
     shutil.copytree(campaign, bad_csv)
     run_paths(bad_csv, 0)[0].write_text("a,b\n1,2\n")
-    fewer = write_campaign(tmp / "fewer", Path(CampaignSettings.from_toml(
+    fewer = write_campaign(tmp / "fewer", Path(load_campaign(
         campaign / "campaign.toml").mission_path), runs=2)
-    other_seed = write_campaign(tmp / "seed", Path(CampaignSettings.from_toml(
+    other_seed = write_campaign(tmp / "seed", Path(load_campaign(
         campaign / "campaign.toml").mission_path), seed=4)
-    windy = write_campaign(tmp / "windy", Path(CampaignSettings.from_toml(
+    windy = write_campaign(tmp / "windy", Path(load_campaign(
         campaign / "campaign.toml").mission_path), wind_max_mps=2.0)
     moved_wp = [(0.0, 0.0), (300.0, 0.0), (300.0, 260.0), (50.0, 250.0)]
     other_mission = _mission(tmp, "other.plan", moved_wp)
@@ -562,7 +563,7 @@ def test_campaign_before_the_loop_kinds_compares_with_a_new_one(campaign, tmp_pa
     for json_path in (new / "runs").glob("run_*.json"):
         record = json.loads(json_path.read_text())
         atomic_write_text(json_path, json.dumps({**record, "loop_steps": steps}))
-    write_summary(new, CampaignSettings.from_toml(new / "campaign.toml"))
+    write_summary(new, load_campaign(new / "campaign.toml"))
     assert json.loads((new / "summary.json").read_text())["runs"][0]["loop_steps"] == steps
     for ref, other in ((old, new), (new, old)):
         code, out, err = run_cli(capsys, ref, other, "--report", tmp_path / f"rep-{ref.name}")

@@ -19,7 +19,7 @@ from campaigns.guidance_comparison import (ROW_KEYS, campaign_folder, guidance_r
 from campaigns.montecarlo import draw_runs
 from campaigns.records import FAILED, RunRecord, run_paths
 from campaigns.run import _settings_from_args, build_parser
-from campaigns.settings import CampaignSettings
+from campaigns.settings import CampaignSettings, load_campaign
 
 pytest.importorskip("smpc_autopilot.autopilot", reason="the SIL loop needs the SMPC autopilot")
 
@@ -70,7 +70,7 @@ def test_same_draws_for_every_law_and_wind_and_the_wind_fixed(comparison):
     for wind in WINDS:
         for law in LAWS:
             folder = campaign_folder(out, law, wind)
-            settings = CampaignSettings.from_toml(folder / "campaign.toml")
+            settings = load_campaign(folder / "campaign.toml")
             assert (settings.guidance, settings.wind_draw, settings.wind_max_mps) == (
                 law, "fixed", wind)
             for index in range(2):

@@ -27,7 +27,7 @@ def test_bad_input_exits_2_with_one_line(tmp_path, args, word):
 
 def test_q_not_positive_definite_from_toml(tmp_path):
     p = tmp_path / "s.toml"
-    p.write_text("q_long_diag = [1.0, 0.0, 1.0, 1.0, 1.0]\n")
+    p.write_text("[smpc]\nq_long_diag = [1.0, 0.0, 1.0, 1.0, 1.0]\n")
     r = run("--settings", str(p), cwd=tmp_path)
     assert r.returncode == 2 and "positive definite" in r.stderr
 

@@ -35,16 +35,6 @@ def test_bad_values_raise_one_line_naming_the_field(field, value, word):
     assert word in str(exc.value) and "\n" not in str(exc.value)
 
 
-def test_toml_round_trip_and_unknown_key(tmp_path):
-    p = tmp_path / "s.toml"
-    p.write_text("[smpc]\nhorizon_steps = 5\nq_lat_diag = [1.0, 2.0, 3.0, 4.0]\n")
-    s = SMPCSettings.from_toml(p)
-    assert s.horizon_steps == 5 and s.q_lat_diag == (1.0, 2.0, 3.0, 4.0)
-    p.write_text("horizon_step = 5\n")
-    with pytest.raises(SettingsError, match="unknown setting 'horizon_step'"):
-        SMPCSettings.from_toml(p)
-
-
 def test_frozen():
     s = SMPCSettings()
     with pytest.raises(Exception):
