@@ -74,7 +74,8 @@ def _telemetry_observer(settings: CampaignSettings, spec: RunSpec, request: Tele
                        system_id=spec.index + 1, base_settings=g)
     link.read_only_reason = CAMPAIGN_READ_ONLY
     link.accept_uploads = False
-    return TelemetryObserver(link, mission, request.speedup, commandable=False), link
+    return TelemetryObserver(link, mission, request.speedup, commandable=False,
+                             battery_energy_j=settings.plant.battery.total_energy_j), link
 
 
 @dataclass(frozen=True)

@@ -18,11 +18,10 @@ that the file alone reproduces the campaign's flights:
 ``[guidance]``
     :class:`guidance.settings.GuidanceSettings` but ``airspeed_mps`` and
     ``guidance_period_s``, which the campaign sets: each run flies at 13.5 m/s x its speed
-    factor, and the SIL loop runs its guidance every 0.1 s. ``turn_rate_limit_dps`` is the
-    limit of the nominal run (checked against ``bank_limit_deg`` at 13.5 m/s); a run too
-    fast to reach it within its bank limit flies 90 % of what it can,
-    ``min(turn_rate_limit_dps, 0.9 g tan(bank_limit) / V)``
-    (:func:`campaigns.sil.guidance_settings_for`).
+    factor, and the SIL loop runs its guidance every 0.1 s. ``turn_rate_limit_dps`` is an
+    upper bound (checked against ``bank_limit_deg`` at 13.5 m/s): a run at airspeed V turns
+    at ``min(turn_rate_limit_dps, 0.9 g tan(bank_limit_deg) / V)``, keeping a 10 % bank
+    margin (:func:`campaigns.sil.guidance_settings_for`).
 ``[smpc]``
     :class:`smpc_autopilot.settings.SMPCSettings`, the offline design (the LQMPC takes its
     weights, horizon, boxes and limits). ``dt_s`` is ``[campaign] controller_dt_s``: written
