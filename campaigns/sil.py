@@ -166,11 +166,11 @@ def trim_schedule_at_mass(mass_scale: float):
 
 def guidance_settings_for(airspeed_mps: float, base=None):
     """The campaign's guidance ``base`` (its ``[guidance]`` table, the nominal run's; default
-    :class:`~guidance.settings.GuidanceSettings`) at the run's cruise airspeed ``V``: the
-    heading reference's turn-rate limit is the base's where the bank limit reaches it, and
-    90 % of what the bank limit allows where a fast run cannot,
-    ``min(base.turn_rate_limit_dps, 0.9 g tan(bank_limit_deg) / V)`` (the default 20 deg/s
-    becomes 16.7 deg/s at 17.5 m/s, where ``g tan(30 deg) / V`` is 18.5 deg/s)."""
+    :class:`~guidance.settings.GuidanceSettings`) at the run's cruise airspeed ``V``, the
+    heading reference's turn-rate limit
+    ``min(base.turn_rate_limit_dps, 0.9 g tan(bank_limit_deg) / V)``: the base's, unless it
+    leaves less than a 10 % bank margin at ``V`` (the default 20 deg/s becomes 16.7 deg/s
+    at 17.5 m/s, where ``g tan(30 deg) / V`` is 18.5 deg/s)."""
     import dataclasses
 
     from guidance.settings import GuidanceSettings
