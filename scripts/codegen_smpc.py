@@ -8,6 +8,7 @@ Exit status: 0 written, 2 bad input (one line on stderr).
 from __future__ import annotations
 
 from campaigns.cli import OneLineParser, fail
+from campaigns.config import load_settings
 from smpc_autopilot.codegen import CodegenSettings, generate
 
 
@@ -18,7 +19,8 @@ def main(argv=None) -> int:
 
     p = OneLineParser(prog="python scripts/codegen_smpc.py",
                       description="Generate the SMPC step as C99 for the autopilot chip.")
-    p.add_argument("--settings", help="design settings TOML (default: the defaults)")
+    p.add_argument("--settings", help="design settings TOML, an [smpc] table (default: the "
+                   "defaults)")
     p.add_argument("--out", default="build/mh850_c", help="output folder")
     p.add_argument("--max-iterations", type=int, default=CodegenSettings.max_iterations)
     p.add_argument("--soft-iterations", type=int, default=CodegenSettings.soft_iterations)
@@ -26,7 +28,8 @@ def main(argv=None) -> int:
     try:
         cs = CodegenSettings(max_iterations=args.max_iterations,
                              soft_iterations=args.soft_iterations)
-        settings = SMPCSettings.from_toml(args.settings) if args.settings else SMPCSettings()
+        settings = (load_settings(args.settings, SMPCSettings, "smpc") if args.settings
+                    else SMPCSettings())
     except (SettingsError, ValueError) as exc:
         fail(f"codegen: {exc}")
     design = design_smpc(settings)

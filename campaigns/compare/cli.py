@@ -34,7 +34,8 @@ from pathlib import Path
 from campaigns.cli import RaisingParser, UsageError
 from campaigns.compare.comparison import compare_paths, format_table
 from campaigns.compare.inputs import CompareInputError
-from campaigns.compare.tolerances import Tolerances, ToleranceError
+from campaigns.compare.tolerances import Tolerances, load_tolerances
+from campaigns.config import SettingsError
 
 __all__ = ["PROG", "build_parser", "main"]
 
@@ -57,13 +58,13 @@ def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status."""
     try:
         args = build_parser().parse_args(argv)
-        tol = (Tolerances.from_toml(args.tolerances) if args.tolerances is not None
+        tol = (load_tolerances(args.tolerances) if args.tolerances is not None
                else Tolerances.default())
         report = Path(args.report) if args.report is not None else None
         if report is not None and report.exists() and not report.is_dir():
             raise UsageError(f"--report {report}: exists and is not a folder")
         comparison = compare_paths(args.ref, args.new, tol)
-    except (UsageError, ToleranceError, CompareInputError) as exc:
+    except (UsageError, SettingsError, CompareInputError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     print(format_table(comparison))
