@@ -31,8 +31,8 @@ leg's until the waypoint is reached: inside its circle (the arc of a 90 deg corn
 about 17 m from it), or, where the arc cannot enter it (``R (1 / cos(dpsi / 2) - 1) >
 20 m``, turns of more than about 100 deg: 62 m at the landslide's 135 deg corners), where
 the aircraft crosses the corner's bisector, the middle of the turn. No lead turn is flown
-at the last waypoint, before a leg shorter than a turn diameter (its turn joins the line
-after that leg, below), where the turn would land past the next waypoint's circle, or
+at the last waypoint, before a short leg (its turn joins the line after that leg,
+below), where the turn would land past the next waypoint's circle, or
 where the leg began already past its lead point by more than the no-correction zone (a
 late lead turn would overshoot): those turns are planned at the circle.
 
@@ -56,10 +56,22 @@ through it, ``along-track >= leg length``). The last test keeps a waypoint that 
 aircraft cannot enter from being circled: with a 20 m circle and a turn radius near
 40 m, a pure pursuit of a waypoint close abeam orbits it forever.
 
-A leg shorter than a turn diameter (``2 V / turn_rate_limit``, 77 m) cannot be flown as a
-line: when it becomes active the guidance plans the turn straight onto the line of the leg
-after it, and reaches the short leg's end on the way (inside its circle, or once flying
-along the next line past its start). The paddy field's 20 m cross legs are such legs.
+A short leg cannot be flown as a line: when it becomes active the guidance plans the turn
+straight onto the line of the leg after it, and reaches the short leg's end on the way
+(inside its circle, or once flying along the next line past its start). A leg is short
+when the turns at its two corners, of ``dpsi_in`` and ``dpsi_out``, do not both fit on
+it, each an arc of radius ``R`` tangent to both legs taking ``R tan(|dpsi| / 2)`` of it,
+with a turn diameter as the most any leg needs (its sharper corners are turned at the
+circle where a lead turn does not fit):
+
+    L < R min(2, tan(|dpsi_in| / 2) + tan(|dpsi_out| / 2)).
+
+The paddy field's 20 m cross legs, between two 90 deg corners, are such legs (less than
+``2 R``, 77 m). Its 110 m half lines are not, whatever the airspeed: the waypoint in the
+middle of a line is no corner, and the reversal at the line's end needs ``R`` of it. (A
+rule on length alone, ``L < 2 R``, made them short in the campaign's fast runs, where
+``R`` passes 55 m: the guidance then turned off the line at its middle waypoint, reached
+waypoints as "passed" 50 to 100 m from them, and flew loops across the field.)
 
 Commanded course on the line of a leg of course ``chi_leg``:
 
@@ -115,6 +127,9 @@ __all__ = ["GuidanceReference", "NavState", "Phase", "ReachEvent", "WaypointGuid
 LANDING_S = 5.0
 #: Bound on the lead turns' learnt delay, s.
 MAX_LEAD_DELAY_S = 2.0
+#: A corner's turn is counted at most this in the short-leg test, rad (so ``tan`` of its
+#: half stays finite; the test bounds the sum by a turn diameter anyway).
+_MAX_CORNER_RAD = math.radians(179.0)
 
 
 class Phase(IntEnum):
@@ -177,7 +192,7 @@ class GuidanceReference:
     leg : int
         The leg whose line is flown, ``i`` from waypoint ``i`` to ``i + 1`` (to 0 for the
         closing leg of a loop); -1 on the approach. Usually the leg ending at ``target``;
-        while ``target`` ends a leg shorter than a turn diameter, the leg after it.
+        while ``target`` ends a short leg (module docstring), the leg after it.
     target : int
         Index of the waypoint flown to (the last one once the mission is done).
     cross_track_m : float
@@ -417,7 +432,7 @@ class WaypointGuidance:
         first = self.points[0]
         if math.hypot(first[0] - nav.north_m, first[1] - nav.east_m) > self._radius:
             self._leg = self._track = Leg(nav.north_m, nav.east_m, first[0], first[1])
-            self._lead_index = self._lead_line_after(0)
+            self._lead_index = self._lead_line_after(0, self._leg.course_rad)
         else:  # engaged inside the first circle: the first waypoint is reached at once
             self._reach(nav.north_m, nav.east_m, nav.heading_rad, passed=False)
 
@@ -456,11 +471,13 @@ class WaypointGuidance:
         point = self.points[target]
         if math.hypot(point[0] - nav.north_m, point[1] - nav.east_m) > self._radius:
             self._leg = self._track = Leg(nav.north_m, nav.east_m, point[0], point[1])
-            self._lead_index = self._lead_line_after(target)
+            self._lead_index = self._lead_line_after(target, self._leg.course_rad)
         else:  # inside its circle already: reached now, on to the leg after it
             if target > 0:  # the line held if it is the last waypoint
                 self._leg = self._track = self.legs[target - 1]
                 self._leg_index = self._track_index = target - 1
+            else:  # the course flown to it is the aircraft's own (see _reach)
+                self._leg = None
             self._reach(nav.north_m, nav.east_m, nav.heading_rad, passed=False)
 
     def _next_leg(self, index: int) -> int | None:
@@ -469,15 +486,33 @@ class WaypointGuidance:
             return index + 1
         return 0 if self.loop else None
 
-    def _lead_line_after(self, target: int) -> int | None:
+    def _is_short(self, index: int, course_in_rad: float) -> bool:
+        """Whether leg ``index``, entered on the course ``course_in_rad``, is too short to be
+        flown as a line (module docstring): the arcs of radius ``R`` tangent to the legs at
+        its two corners, of ``dpsi_in`` and ``dpsi_out``, need
+
+            L < R min(2, tan(|dpsi_in| / 2) + tan(|dpsi_out| / 2)).
+
+        Two 90 deg corners need a turn diameter, as do sharper ones (turned at the circle
+        where a lead turn does not fit); a corner with no turn needs nothing, so a waypoint
+        on a straight line does not make the legs beside it short."""
+        following = self._next_leg(index)
+        if following is None:
+            return False
+        leg = self.legs[index]
+        need = sum(math.tan(0.5 * min(abs(wrap_pi(turn)), _MAX_CORNER_RAD)) for turn in (
+            leg.course_rad - course_in_rad, self.legs[following].course_rad - leg.course_rad))
+        return leg.length_m < self._turn_radius * min(2.0, need)
+
+    def _lead_line_after(self, target: int, course_in_rad: float) -> int | None:
         """The leg a lead turn at waypoint ``target`` joins, or None when its turn is planned
-        only once it is reached: at the mission's end, or before a leg shorter than a turn
-        diameter (its turn joins the line after that leg, see the module docstring)."""
+        only once it is reached: at the mission's end, or before a short leg (its turn joins
+        the line after that leg, see the module docstring); ``course_in_rad`` is the course
+        of the line flown to ``target``."""
         if not self._lead_turns:
             return None
         index = target if target < len(self.legs) else None  # legs[target] leaves target
-        if index is None or (self._next_leg(index) is not None
-                             and self.legs[index].length_m < 2.0 * self._turn_radius):
+        if index is None or self._is_short(index, course_in_rad):
             return None
         return index
 
@@ -500,15 +535,16 @@ class WaypointGuidance:
             return
         if self._target == 0:
             self._lap += 1
-        self._lead_index = self._lead_line_after(self._target)
+        # the course flown to the waypoint reached: its leg's, the approach's, or (engaged
+        # inside the first circle) the aircraft's heading
+        course_in = self._leg.course_rad if self._leg is not None else heading
         self._leg = self.legs[self._leg_index]
+        self._lead_index = self._lead_line_after(self._target, self._leg.course_rad)
         previous_track = self._track_index
-        following = self._next_leg(self._leg_index)
-        # a leg shorter than a turn diameter cannot be flown as a line: turn straight onto
-        # the next leg's line, and take this leg's end on the way
-        self._short = (following is not None
-                       and self._leg.length_m < 2.0 * self._turn_radius)
-        self._track_index = following if self._short else self._leg_index
+        # a short leg cannot be flown as a line: turn straight onto the next leg's line,
+        # and take this leg's end on the way
+        self._short = self._is_short(self._leg_index, course_in)
+        self._track_index = self._next_leg(self._leg_index) if self._short else self._leg_index
         self._track = self.legs[self._track_index]
         if self._corner:  # reached during its lead turn, which goes on onto this line
             self._corner = False

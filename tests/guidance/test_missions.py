@@ -98,10 +98,13 @@ def test_urban_chain_takes_2180_s(missions):
 CASES = [(name, wind) for name in NAMES for wind in (0.0, 1.0)]
 
 
-def corners(mission) -> list[tuple[float, float]]:
+def corners(mission, start: tuple[float, float] | None = (0.0, 0.0)
+            ) -> list[tuple[float, float]]:
     """``(turn_rad, leg_out_m)`` at each waypoint but the last, from the flights' start at
-    home: the wrapped change of course there and the length of the leg after it."""
-    points = [(0.0, 0.0)] + [(w.north_m, w.east_m) for w in mission.waypoints]
+    home (``start``; None for a flight that starts at the first waypoint, on the first
+    leg): the wrapped change of course there and the length of the leg after it."""
+    points = ([] if start is None else [start]) + [(w.north_m, w.east_m)
+                                                   for w in mission.waypoints]
     legs = [(math.atan2(b[1] - a[1], b[0] - a[0]), math.hypot(b[1] - a[1], b[0] - a[0]))
             for a, b in pairwise(points)]
     return [(math.remainder(out[0] - into[0], 2 * math.pi), out[1])
@@ -145,17 +148,20 @@ def test_no_circling(flights, missions, name, wind):
         assert abs(math.degrees(net)) < 360.0, f"waypoint {target}: {math.degrees(net):.0f} deg"
 
 
-def planned_heading_change_rad(mission) -> float:
-    """What the mission asks of the heading, from the start at home: the sum of the turns
-    at its waypoints, except that a reversal across a leg shorter than a turn diameter (the
-    paddy field's 20 m cross legs, d < 2 R) counts the least a turn at the turn-rate limit
-    can do there, the bulb of ``pi + 2 acos(d / 2 R)`` (330 deg at d = 20 m), not the two
-    90 deg corners."""
-    radius = SETTINGS.turn_radius_m
-    turns = corners(mission)
+def planned_heading_change_rad(mission, settings: GuidanceSettings = SETTINGS,
+                               start: tuple[float, float] | None = (0.0, 0.0)) -> float:
+    """What the mission asks of the heading, from the start at home (``start``, as in
+    :func:`corners`): the sum of the turns at its waypoints, except that a reversal across
+    a leg shorter than a turn diameter (the paddy field's 20 m cross legs, d < 2 R) counts
+    the least a turn at the turn-rate limit can do there, the bulb of
+    ``pi + 2 acos(d / 2 R)`` (330 deg at d = 20 m), not the two 90 deg corners."""
+    radius = settings.turn_radius_m
+    turns = corners(mission, start)
     total = sum(abs(turn) for turn, _ in turns)
     for (into, short), (out, _) in pairwise(turns):
-        if short < 2.0 * radius and into * out > 0:
+        # a reversal: two turns the same way that add up to 180 deg (not a 90 deg corner
+        # next to a waypoint on a straight line, whose "turn" is a rounding error)
+        if short < 2.0 * radius and abs(abs(into + out) - math.pi) < math.radians(1.0):
             total += math.pi + 2.0 * math.acos(short / (2.0 * radius)) - abs(into) - abs(out)
     return total
 
@@ -176,6 +182,44 @@ def test_corners_are_turned_not_overshot(flights, missions, name, wind):
     extra = flown_heading_change_rad(flights[name, wind]) - planned_heading_change_rad(
         missions[name])
     assert extra < 2.0 * math.pi, f"{extra / (2 * math.pi):.2f} extra turns"
+
+
+def settings_at(airspeed_mps: float) -> GuidanceSettings:
+    """The guidance of a campaign run at ``airspeed_mps``, as the SIL runner sets it: the
+    turn-rate limit lowered to 90 % of what the 30 deg bank limit allows when that is
+    below the default 20 deg/s."""
+    reachable = math.degrees(GuidanceSettings(airspeed_mps=airspeed_mps,
+                                              turn_rate_limit_dps=1.0).max_turn_rate_radps)
+    return GuidanceSettings(airspeed_mps=airspeed_mps, turn_rate_limit_dps=min(
+        SETTINGS.turn_rate_limit_dps, 0.9 * reachable))
+
+
+def test_paddy_at_the_sweeps_fastest_airspeed(missions):
+    """At 13.5 m/s + 30 % (17.55 m/s) the turn-rate limit is 16.6 deg/s and ``R`` 60 m: a
+    turn diameter passes the field's 110 m half lines (from ``R`` = 55 m on). Flown from
+    the first waypoint toward the second, as a campaign run starts: every waypoint in
+    order inside its circle, the heading turning less than one full turn more than the
+    mission asks (its reversals as bulbs), and in about the time of the nominal speed (the
+    lines go faster, the bulbs are wider). A short-leg rule on length alone turned off each
+    line at its middle waypoint, passed waypoints up to 98 m away, and took 425 s and 7.5
+    turns more than asked, against 318 s at 13.5 m/s."""
+    mission = missions["paddy"]
+    first = mission.waypoints[0]
+    start = (first.north_m, first.east_m)
+    fast = settings_at(1.3 * SETTINGS.airspeed_mps)
+    assert 2.0 * fast.turn_radius_m > mission.waypoints[1].east_m - first.east_m
+    flights = {settings.airspeed_mps: fly_mission(mission, settings, start=start,
+                                                  start_heading_rad=0.5 * math.pi)
+               for settings in (SETTINGS, fast)}
+    flight = flights[fast.airspeed_mps]
+    assert flight.done
+    events = flight.reach_events
+    assert [e.waypoint for e in events] == list(range(len(mission.waypoints)))
+    assert max(e.distance_m for e in events) <= fast.proximity_radius_m
+    extra = flown_heading_change_rad(flight) - planned_heading_change_rad(mission, fast,
+                                                                           start=None)
+    assert extra < 2.0 * math.pi, f"{extra / (2 * math.pi):.2f} extra turns"
+    assert flight.duration_s < 1.1 * flights[SETTINGS.airspeed_mps].duration_s
 
 
 def test_each_class_of_corner_learns_its_delay(flights):

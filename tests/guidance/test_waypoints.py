@@ -182,6 +182,33 @@ def test_a_short_leg_is_flown_through_onto_the_next_line():
     assert np.max(np.abs(flight.cross_track_m[on_line])) < 3.0
 
 
+def test_a_waypoint_on_a_straight_line_makes_no_leg_short():
+    """Lines of two 70 m halves, 20 m apart. Each half is shorter than a turn diameter
+    (77 m), but the waypoint between them is no corner and the reversal at the line's end
+    needs only ``R`` (39 m) of the half before it: each half is flown as a line. Nothing
+    turns at a middle waypoint, and every waypoint is reached inside its circle. A rule on
+    length alone took the halves for short legs: at the middle waypoint it turned toward
+    the cross leg and passed the line's end 67 m from it."""
+    h = 100.0
+    mission = [(0.0, 0.0, h), (0.0, 70.0, h), (0.0, 140.0, h), (20.0, 140.0, h),
+               (20.0, 70.0, h), (20.0, 0.0, h), (40.0, 0.0, h), (40.0, 70.0, h),
+               (40.0, 140.0, h)]
+    settings = GuidanceSettings()
+    assert 70.0 < 2.0 * settings.turn_radius_m
+    flight = fly_mission(mission, settings, start=(0.0, -150.0))
+    assert flight.done
+    assert [e.waypoint for e in flight.reach_events] == list(range(len(mission)))
+    assert all(e.distance_m <= settings.proximity_radius_m for e in flight.reach_events)
+    for middle, course in ((1, 0.5 * math.pi), (4, -0.5 * math.pi), (7, 0.5 * math.pi)):
+        k = int(np.flatnonzero(flight.target == middle + 1)[0])  # the middle one reached
+        around = slice(k - 20, k + 20)  # 2 s either side
+        assert set(flight.phase[around]) == {Phase.STRAIGHT}, f"waypoint {middle}"
+        assert set(flight.leg[around]) == {middle - 1, middle}, f"waypoint {middle}"
+        assert np.all(np.abs(flight.cross_track_m[around]) <= settings.max_acceptable_cte_m)
+        off = np.abs((flight.heading_rad[around] - course + math.pi) % (2 * math.pi) - math.pi)
+        assert np.max(off) < math.radians(5.0), f"waypoint {middle}"
+
+
 def test_wind_estimate_converges():
     guidance = WaypointGuidance(SQUARE)
     for _ in range(300):  # 30 s flying north in a 1 m/s easterly drift
