@@ -56,12 +56,13 @@ def build_parser() -> argparse.ArgumentParser:
                              "home, as ArduPilot, MAVProxy and Mission Planner have it")
     parser.add_argument("--wait-timeout", type=positive_float, default=600.0,
                         help="seconds to wait for each mission upload before exiting (600)")
-    # tests only: the first flight's plant departs (its autopilot replaced by a fixed command)
-    parser.add_argument("--inject-divergence", action="store_true", help=argparse.SUPPRESS)
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, autopilot_for=None) -> int:
+    """Run the vehicle; returns the exit status. ``autopilot_for(settings, spec)`` may give
+    the autopilot of a flight instead of ``--controller``'s (None: the controller's), for
+    tests (:class:`campaigns.telemetry.vehicle.Vehicle`)."""
     args = build_parser().parse_args(argv)
     if args.seed < 0:
         fail(f"{PROG}: --seed must be >= 0")
@@ -91,10 +92,9 @@ def main(argv: list[str] | None = None) -> int:
                              speedup=speedup, seed=args.seed,
                              wind_mps=args.wind, wind_to_deg=wind_to_deg,
                              max_sim_time_s=args.max_sim_time or DEFAULT_FLIGHT_LIMIT_S,
-                             home_item=not args.no_home_item,
-                             inject_divergence=args.inject_divergence)
+                             home_item=not args.no_home_item)
     try:
-        vehicle = Vehicle(args.mavlink, options)
+        vehicle = Vehicle(args.mavlink, options, autopilot_for)
     except Exception as error:  # noqa: BLE001 - pymavlink raises bare exceptions for bad URLs
         fail(f"{PROG}: cannot open --mavlink {args.mavlink}: {error}")
 

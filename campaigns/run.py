@@ -79,8 +79,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", metavar="TOML", default=None,
                    help="take the settings from a campaign.toml: its [campaign], [plant], "
                         "[guidance], [smpc] and [qp] tables (flags given override it)")
-    # tests only: break run INDEX on purpose (its plant diverges) to exercise failure handling
-    p.add_argument("--inject-divergence", type=int, default=None, help=argparse.SUPPRESS)
     return p
 
 
@@ -188,9 +186,6 @@ def main(argv: list[str] | None = None) -> int:
         settings = _settings_from_args(args)
         if args.mavlink is not None:
             _check_mavlink(args.mavlink, settings.runs)
-        if args.inject_divergence is not None and not (
-                0 <= args.inject_divergence < settings.runs):
-            raise UsageError("--inject-divergence: expected a run index")
         _check_mission(settings)
         out = Path(args.out) if args.out else Path("results") / (
             f"{settings.scenario}-{settings.controller}-"
@@ -203,20 +198,18 @@ def main(argv: list[str] | None = None) -> int:
         return 2
 
     from campaigns.sil.flight_log import atomic_write_text
-    from campaigns.runner import FaultInjection, TelemetryRequest, run_campaign
+    from campaigns.runner import TelemetryRequest, run_campaign
 
     try:
         out.mkdir(parents=True, exist_ok=True)
         atomic_write_text(out / "campaign.toml", settings.to_toml())
-        fault = (FaultInjection(args.inject_divergence)
-                 if args.inject_divergence is not None else None)
         print(f"{PROG}: {settings.runs} runs of {settings.scenario} with "
               f"{settings.controller} at {settings.controller_dt_s} s -> {out}",
               file=sys.stderr)
         telemetry = (TelemetryRequest(args.mavlink, args.speedup or 1.0)
                      if args.mavlink is not None else None)
         result = run_campaign(settings, out, workers=args.workers, dask_client=client,
-                              fault=fault, telemetry=telemetry)
+                              telemetry=telemetry)
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted; the runs on disk are kept: rerun with --out {out} "
               "to resume", file=sys.stderr)

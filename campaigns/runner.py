@@ -25,20 +25,7 @@ from campaigns.records import COMPLETED, FAILED, RunRecord, completed_indices, r
 from campaigns.records import write_summary
 from campaigns.settings import CampaignSettings
 
-__all__ = ["FaultInjection", "TelemetryRequest", "RunOutcome", "execute_run", "run_campaign", "CampaignResult"]
-
-
-@dataclass(frozen=True)
-class FaultInjection:
-    """A deliberately broken run, for tests of failure handling only.
-
-    ``kind = "diverge"``: run ``run_index`` flies with its autopilot replaced by a fixed
-    +0.2 elevator, +0.2 aileron and idle throttle, so the plant departs and raises its own
-    divergence error.
-    """
-
-    run_index: int
-    kind: str = "diverge"
+__all__ = ["TelemetryRequest", "RunOutcome", "execute_run", "run_campaign", "CampaignResult"]
 
 
 @dataclass(frozen=True)
@@ -87,25 +74,27 @@ class RunOutcome:
 
 
 def execute_run(settings: CampaignSettings, spec: RunSpec,
-                fault: FaultInjection | None = None,
-                telemetry: TelemetryRequest | None = None, design=None) -> RunOutcome:
+                telemetry: TelemetryRequest | None = None, design=None,
+                autopilot_for=None) -> RunOutcome:
     """Fly one run in this process; any exception becomes a failed record with its reason.
     With ``telemetry``, the run is streamed over MAVLink while it flies. ``design`` is the
-    campaign's offline design, shipped by the main process (None: this process loads it)."""
+    campaign's offline design, shipped by the main process (None: this process loads it).
+    ``autopilot_for(settings, spec)``, if given, returns the autopilot that flies the run
+    instead of the campaign's own (None: the campaign's): how tests put a double in."""
     from campaigns.sil import loop as sil
 
     if design is not None:
         sil.install_design(settings, design)
     start = time.perf_counter()
-    broken = fault is not None and fault.run_index == spec.index
     link = None
     try:
         observer = navigator = None
         if telemetry is not None:
             observer, link = _telemetry_observer(settings, spec, telemetry)
             navigator = observer.attach  # hands the guidance back unchanged: read only
-        flight = sil.fly(settings, spec, fault=fault.kind if broken else None,
-                         observer=observer, navigator=navigator)
+        autopilot = None if autopilot_for is None else autopilot_for(settings, spec)
+        flight = sil.fly(settings, spec, observer=observer, navigator=navigator,
+                         autopilot=autopilot)
     except Exception as exc:  # noqa: BLE001 - a run's failure must not stop the campaign
         wall = time.perf_counter() - start
         partial = getattr(exc, "partial_log", None)
@@ -171,9 +160,8 @@ def default_workers() -> int:
 
 
 def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: int = 0,
-                 dask_client=None, fault: FaultInjection | None = None,
-                 telemetry: TelemetryRequest | None = None,
-                 progress_stream=None) -> CampaignResult:
+                 dask_client=None, telemetry: TelemetryRequest | None = None,
+                 progress_stream=None, autopilot_for=None) -> CampaignResult:
     """Fly every run not yet complete in ``out_dir`` and write the summary.
 
     Parameters
@@ -186,11 +174,13 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
         Processes of the pool (0: all cores; 1: in this process, no pool).
     dask_client : distributed.Client, optional
         Run on this Dask cluster instead of a local pool.
-    fault : FaultInjection, optional
-        Tests only: break one run on purpose.
     telemetry : TelemetryRequest, optional
         Stream every run over MAVLink, each as its own system (paced: the runs' wall
         times then follow the pacing).
+    autopilot_for : callable, optional
+        ``autopilot_for(settings, spec)`` returns the autopilot of a run or None for the
+        campaign's own (:func:`execute_run`); it must pickle to reach pool or Dask
+        workers. Tests use it to fly a double that makes one run's plant depart.
     """
     out_dir = Path(out_dir)
     (out_dir / "runs").mkdir(parents=True, exist_ok=True)
@@ -212,20 +202,21 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
             shipped = (None if design is None
                        else dask_client.scatter(design, broadcast=True, hash=False))
             futures = dask_client.map(execute_run, [settings] * len(todo), todo,
-                                      [fault] * len(todo), [telemetry] * len(todo),
-                                      [shipped] * len(todo), pure=False)
+                                      [telemetry] * len(todo), [shipped] * len(todo),
+                                      [autopilot_for] * len(todo), pure=False)
             for future in dask_as_completed(futures):
                 progress.update(_store(out_dir, future.result()))
         elif (workers or default_workers()) == 1 or len(todo) <= 1:
             for spec in todo:
-                progress.update(_store(out_dir, execute_run(settings, spec, fault,
-                                                            telemetry)))
+                progress.update(_store(out_dir, execute_run(
+                    settings, spec, telemetry, autopilot_for=autopilot_for)))
         else:
             n = min(workers or default_workers(), len(todo))
             # each worker starts with the main process's design (sil is imported: todo)
             with ProcessPoolExecutor(max_workers=n, initializer=sil.install_design,
                                      initargs=(settings, design)) as pool:
-                futures = {pool.submit(execute_run, settings, spec, fault, telemetry): spec
+                futures = {pool.submit(execute_run, settings, spec, telemetry,
+                                       autopilot_for=autopilot_for): spec
                            for spec in todo}
                 for future in as_completed(futures):
                     spec = futures[future]

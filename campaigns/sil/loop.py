@@ -55,15 +55,6 @@ class Flight:
     extra: dict = field(default_factory=dict)
 
 
-class _Command:
-    """A fixed command (used by the fault injection of tests)."""
-
-    __slots__ = ("throttle", "elevator", "aileron")
-
-    def __init__(self, throttle: float, elevator: float, aileron: float) -> None:
-        self.throttle, self.elevator, self.aileron = throttle, elevator, aileron
-
-
 def mission_for(path: str):
     """The mission at ``path`` (cached per process)."""
     if path not in _MISSIONS:
@@ -218,8 +209,8 @@ def prepare(settings: CampaignSettings):
     return design_for(settings)
 
 
-def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
-        observer=None, navigator=None) -> Flight:
+def fly(settings: CampaignSettings, spec: RunSpec, observer=None, navigator=None,
+        autopilot=None) -> Flight:
     """Fly one run; see the module docstring.
 
     Parameters
@@ -229,9 +220,6 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
         design's and QP's tables.
     spec : RunSpec
         The run's drawn parameters.
-    fault : str, optional
-        ``"diverge"`` replaces the autopilot by +0.2 elevator, +0.2 aileron (full) and idle
-        throttle (tests of failure handling only): the plant departs and raises.
     observer : callable, optional
         Called as ``observer(state, reference, output, phi_ref_rad)`` at every log row
         (the telemetry hook of ``campaigns.fly``).
@@ -242,6 +230,10 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
         a reference in phase ``DONE`` ends the flight): the flight modes a ground station
         commands (:class:`campaigns.sil.flight_modes.Navigator`). Without one the mission
         guidance is updated directly.
+    autopilot : smpc_autopilot.autopilot.Autopilot, optional
+        Flies the run instead of the campaign's own controller (:func:`make_autopilot`):
+        any object with the :class:`~smpc_autopilot.autopilot.Autopilot` protocol, e.g. a
+        test double whose commands make the plant depart.
 
     Raises
     ------
@@ -263,7 +255,8 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
                 else make_guidance(settings.guidance, mission, gsettings))
     heading = HeadingLoop(gsettings)
     steer = guidance if navigator is None else navigator(guidance, heading)
-    autopilot = make_autopilot(settings) if fault is None else None
+    if autopilot is None:
+        autopilot = make_autopilot(settings)
     if settings.known_mass_scale and getattr(autopilot, "trim_schedule", None) is not None:
         autopilot.trim_schedule = trim_schedule_at_mass(spec.mass_scale)
 
@@ -302,17 +295,14 @@ def fly(settings: CampaignSettings, spec: RunSpec, fault: str | None = None,
             if k % n_ctrl == 0:
                 if not guide:
                     s = plant.state
-                if autopilot is not None:
-                    t0 = perf()
-                    out = autopilot.step(s.longitudinal, s.lateral, AttitudeReference(
-                        ref.u_ref_mps, ref.h_ref_m, phi_ref))
-                    compute += perf() - t0
-                    solves += 1
-                    fallbacks += int(out.longitudinal.fallback) + int(out.lateral.fallback)
-                    loop_steps.add(out)
-                    command = out.command
-                else:
-                    command = _Command(0.0, 0.2, 0.2)
+                t0 = perf()
+                out = autopilot.step(s.longitudinal, s.lateral, AttitudeReference(
+                    ref.u_ref_mps, ref.h_ref_m, phi_ref))
+                compute += perf() - t0
+                solves += 1
+                fallbacks += int(out.longitudinal.fallback) + int(out.lateral.fallback)
+                loop_steps.add(out)
+                command = out.command
             if k % n_log == 0:  # a guidance tick too (n_log == n_guid): s is current
                 _log_row(data[rows], s, ref, phi_ref, command, out, compute, solves,
                          fallbacks, len(guidance.reach_events), perf() - wall0)

@@ -51,9 +51,6 @@ class VehicleOptions:
     home_item : bool
         Missions carry home as item 0 (ArduPilot's convention: MAVProxy, Mission Planner);
         False: MAVLink's default, without it (QGroundControl with a generic vehicle).
-    inject_divergence : bool
-        Tests only: the first flight's autopilot is replaced by a fixed command, so the
-        plant departs and the flight fails.
     """
 
     controller: str = "smpc"
@@ -64,7 +61,6 @@ class VehicleOptions:
     wind_to_deg: float = 0.0
     max_sim_time_s: float = DEFAULT_FLIGHT_LIMIT_S
     home_item: bool = True
-    inject_divergence: bool = False
 
 
 @dataclass(frozen=True)
@@ -88,9 +84,12 @@ class Vehicle:
         pymavlink connection string.
     options : VehicleOptions
         How missions are flown.
+    autopilot_for : callable, optional
+        ``autopilot_for(settings, spec)`` returns the autopilot of the next flight, or None
+        for the controller of ``options`` (a test puts a double in this way).
     """
 
-    def __init__(self, url: str, options: VehicleOptions) -> None:
+    def __init__(self, url: str, options: VehicleOptions, autopilot_for=None) -> None:
         from campaigns.sil.loop import NOMINAL_AIRSPEED_MPS, guidance_settings_for
 
         self.options = options
@@ -100,7 +99,7 @@ class Vehicle:
                                 home_item=options.home_item)
         self.link.check_start = self._check_start
         self.flights = 0
-        self._divergence_pending = options.inject_divergence
+        self._autopilot_for = autopilot_for
 
     def _settings(self, scenario: str, mission_path: str):
         from campaigns.settings import CampaignSettings
@@ -153,13 +152,14 @@ class Vehicle:
                 mission_path = str(write_plan(mission, Path(tmp) / "uploaded.plan"))
             settings = self._settings(scenario, mission_path)
             observer = TelemetryObserver(self.link, mission, self.options.speedup)
-            fault = "diverge" if self._divergence_pending else None
-            self._divergence_pending = False
+            spec = self._spec()
+            autopilot = (None if self._autopilot_for is None
+                         else self._autopilot_for(settings, spec))
             self.flights += 1
             started = time.monotonic()
             try:
-                flight = sil.fly(settings, self._spec(), fault=fault, observer=observer,
-                                 navigator=observer.attach)
+                flight = sil.fly(settings, spec, observer=observer,
+                                 navigator=observer.attach, autopilot=autopilot)
             except KeyboardInterrupt:
                 self.link.end_flight("flight interrupted", mavlink.MAV_SEVERITY_WARNING)
                 raise

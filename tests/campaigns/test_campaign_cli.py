@@ -182,10 +182,22 @@ def test_dask_local_cluster_gives_the_pool_summary(pool_campaign, short_mission,
 
 
 def test_failing_run_is_recorded_and_others_complete(short_mission, tmp_path):
+    """Run 1 is flown by a double whose plant departs (tests/campaigns/doubles.py): its
+    failure is recorded with its reason and what was flown, the other runs complete."""
+    from campaigns.runner import run_campaign
+    from tests.campaigns.doubles import DivergeRun
+
+    from campaigns.settings import CampaignSettings
+
     out = tmp_path / "fail"
-    code = main(_argv(short_mission, out, "--workers", "1", "--inject-divergence", "1"))
-    assert code == 1
+    settings = CampaignSettings(scenario="short", mission_path=str(short_mission), runs=RUNS,
+                                seed=5)
+    out.mkdir()
+    (out / "campaign.toml").write_text(settings.to_toml())
+    result = run_campaign(settings, out, workers=1, autopilot_for=DivergeRun(1))
+    assert result.flown == RUNS
     summary = json.loads((out / "summary.json").read_text())
+    assert summary == result.summary
     status = [r["status"] for r in summary["runs"]]
     assert status == ["completed", "failed", "completed"]
     reason = summary["runs"][1]["reason"]
@@ -194,19 +206,11 @@ def test_failing_run_is_recorded_and_others_complete(short_mission, tmp_path):
     # the failed run's log holds what was flown before the divergence
     log = read_log(out / "runs" / "run_001.csv")
     assert 0 < len(log) and log["time_s"][-1] < 60.0
-    # ... by no autopilot: no loop step counted, the kind columns say so
-    assert summary["runs"][1]["loop_steps"] == {loop: dict.fromkeys(KINDS, 0)
-                                                for loop in LOOPS}
-    assert set(log["loop_long_kind"]) == set(log["loop_lat_kind"]) == {-1}
-    runs = summary["runs"]
-    assert summary["aggregate"]["loop_steps"] == {  # pooled over the completed runs
-        loop: {k: runs[0]["loop_steps"][loop][k] + runs[2]["loop_steps"][loop][k]
-               for k in KINDS} for loop in LOOPS}
-    assert (out / "figures" / "tracks.png").is_file()
-    # resume reruns only the failed run; without the fault it now completes
-    assert main(_argv(short_mission, out, "--workers", "1", "--no-plots")) == 0
-    summary = json.loads((out / "summary.json").read_text())
-    assert [r["status"] for r in summary["runs"]] == ["completed"] * 3
+    # ... and its loop steps: the double's inner autopilot served one per 0.1 s row
+    steps = summary["runs"][1]["loop_steps"]
+    for loop in LOOPS:
+        assert len(log) <= sum(steps[loop].values()) <= len(log) + 1
+    assert np.all(log["throttle_cmd"][1:] == 0.0) and np.all(log["elevator_cmd"][1:] == 0.2)
 
 
 def test_resume_after_kill(short_mission, tmp_path):

@@ -73,7 +73,7 @@ def test_a_run_flies_the_design_the_campaign_shipped(monkeypatch):
     shipped = object()
     seen = {}
 
-    def fake_fly(s, spec, fault=None, observer=None, navigator=None):
+    def fake_fly(s, spec, observer=None, navigator=None, autopilot=None):
         seen["design"] = sil.design_for(s)
         raise RuntimeError("stop after the design lookup")
 

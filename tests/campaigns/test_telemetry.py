@@ -40,9 +40,10 @@ def short_mission(tmp_path):
     return path
 
 
-def start_vehicle(url: str, *args: str) -> subprocess.Popen:
+def start_vehicle(url: str, *args: str, module: str = "campaigns.fly") -> subprocess.Popen:
+    """``python -m MODULE --mavlink URL ARGS`` (the vehicle, or its test double)."""
     env = dict(os.environ, PYTHONPATH=str(REPO))
-    return subprocess.Popen([sys.executable, "-m", "campaigns.fly", "--mavlink", url, *args],
+    return subprocess.Popen([sys.executable, "-m", module, "--mavlink", url, *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
                             cwd=REPO)
 
@@ -296,13 +297,14 @@ def test_a_ground_station_flies_the_vehicle():
 
 
 def test_a_failed_flight_does_not_end_the_vehicle():
-    """The first flight's plant departs (injected); the vehicle says so and flies the next
+    """The first flight's plant departs (a test double flies it, tests/campaigns/doubles.py);
+    the vehicle says so and flies the next
     mission. (Missions without a home item here: the MAVLink default, --no-home-item.)"""
     port = free_udp_port()
     gcs = GroundStation(port)
     vehicle = start_vehicle(f"udpout:127.0.0.1:{port}", "--speedup", "20", "--missions", "1",
                             "--wait-timeout", "60", "--max-sim-time", "20",
-                            "--inject-divergence", "--no-home-item")
+                            "--no-home-item", module="tests.campaigns.doubles")
     try:
         gcs.wait("HEARTBEAT", 60.0)
         items = mission_items(SQUARE)[1:]
