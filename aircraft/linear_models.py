@@ -34,6 +34,12 @@ __all__ = [
     "Mode",
     "linearize",
     "zero_order_hold",
+    "LONGITUDINAL_STATES",
+    "LATERAL_STATES",
+    "TABLE_II_LONG",
+    "TABLE_II_LAT",
+    "TABLE_III_LONG",
+    "TABLE_III_LAT",
 ]
 
 LONGITUDINAL_STATES = ("u", "alpha", "theta", "q", "h")
@@ -44,6 +50,15 @@ LATERAL_STATES = ("v", "p", "r", "phi")
 LATERAL_STATE_UNITS = ("m/s", "rad/s", "rad/s", "rad")
 LATERAL_INPUTS = ("aileron",)
 LATERAL_INPUT_UNITS = ("normalized",)
+
+#: The paper's numbers per state, in the state orders above (their one home: the SMPC's
+#: design defaults, the residual measurement and the campaigns' metrics read them here).
+#: Table II, the uniform additive noise half-widths, state units.
+TABLE_II_LONG = (1.5, 1e-2, 1e-2, 1e-2, 0.1)
+TABLE_II_LAT = (1.5, 1e-2, 1e-2, 1e-2)
+#: Table III, the box on the deviation from the reference, |x - r| <= box, state units.
+TABLE_III_LONG = (2.0, 0.1, 0.1, 0.1, 2.0)
+TABLE_III_LAT = (2.0, 0.1, 0.1, 0.1)
 
 # central-difference half steps, in each variable's unit
 _LONG_STEPS = np.array([0.05, 0.002, 0.002, 0.005, 0.5])

@@ -38,7 +38,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
-from .linear_models import DiscreteLinearModel, linearize
+from .linear_models import TABLE_II_LAT, TABLE_II_LONG, DiscreteLinearModel, linearize
 from .model import NOMINAL_AIRSPEED_MPS, NOMINAL_ALTITUDE_M
 from .model import ModelScales
 from .plant import Command, Plant, PlantSettings
@@ -66,12 +66,6 @@ HOLD_INPUT_LAT = (0.05,)
 #: The FCS's saturation of the elevator and aileron commands (``MH850_fcs.xml``, +-0.2).
 _SURFACE_LIMIT = 0.2
 
-#: The paper's Table II noise half-widths, longitudinal [u, alpha, theta, q, h] and lateral
-#: [v, p, r, phi], state units.  ``smpc_autopilot.settings`` carries the same numbers as its
-#: default noise box (scaled by ``noise_scale``); these are the paper's, kept here so the
-#: ratio of a measurement to them does not move when the design's default does.
-TABLE_II_LONG = (1.5, 1e-2, 1e-2, 1e-2, 0.1)
-TABLE_II_LAT = (1.5, 1e-2, 1e-2, 1e-2)
 
 
 @dataclass(frozen=True)

@@ -21,8 +21,11 @@
 * Governed share: per loop, the share of log rows whose step's governor kappa was below 1.
 * Extra heading turns: heading change flown beyond the mission's planned turns, in full
   turns: ``(sum |diff(psi_1s)| - planned) / (2 pi)`` with ``psi_1s`` the unwrapped heading
-  averaged over 1 s (turbulence does not count) and ``planned`` the sum of the absolute
-  bearing changes at the mission's interior waypoints (NaN when not given).
+  averaged over 1 s and ``planned`` the mission's turning at the run's turn radius
+  (:func:`planned_turn_rad`: the absolute bearing changes at its interior waypoints, a
+  reversal across a lane narrower than two turn radii as the bulb it needs; NaN when not
+  given). The 1 s average takes out the turbulence's fast heading jitter, not the slow
+  wander of a long mission in gusts.
 """
 
 from __future__ import annotations
@@ -31,22 +34,30 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from campaigns.sil.flight_log import FlightLog
+from aircraft.linear_models import (LATERAL_STATES, LONGITUDINAL_STATES, TABLE_III_LAT,
+                                    TABLE_III_LONG)
+from campaigns.sil.flight_log import COLUMNS, FlightLog
 
 __all__ = ["DEVIATION_BOUNDS", "REFERENCE_BOUNDS", "STRAIGHT_PHASE", "RunMetrics",
            "compute_metrics", "planned_turn_rad", "extra_heading_turns"]
 
-#: Table III: bound on |state - reference| for each deviation column of the log, SI.
-DEVIATION_BOUNDS: dict[str, float] = {
-    "du_mps": 2.0, "dalpha_rad": 0.1, "dtheta_rad": 0.1, "dq_radps": 0.1, "dh_m": 2.0,
-    "dv_mps": 2.0, "dp_radps": 0.1, "dr_radps": 0.1, "dphi_rad": 0.1,
-}
+def _deviation_column(state: str) -> str:
+    """The log's deviation column of a state: ``d`` + its state column (``du_mps``)."""
+    (column,) = [c for c in COLUMNS if c.rsplit("_", 1)[0] == state and not c.startswith("d")]
+    return "d" + column
 
-#: Bounds on the state against the guidance's references: (state column, reference, bound).
+
+_TABLE_III = dict(zip(LONGITUDINAL_STATES + LATERAL_STATES, TABLE_III_LONG + TABLE_III_LAT))
+
+#: Table III: bound on |state - reference| for each deviation column of the log, SI
+#: (``du_mps``: 2.0, ..., ``dphi_rad``: 0.1).
+DEVIATION_BOUNDS: dict[str, float] = {_deviation_column(s): b for s, b in _TABLE_III.items()}
+
+#: Bounds on the state against the guidance's references: (state column, reference, bound),
+#: Table III's for u, h and phi.
 REFERENCE_BOUNDS: dict[str, tuple[str, str, float]] = {
-    "u": ("u_mps", "u_ref_mps", 2.0), "h": ("h_m", "h_ref_m", 2.0),
-    "phi": ("phi_rad", "phi_ref_rad", 0.1),
-}
+    s: (_deviation_column(s)[1:], ref, _TABLE_III[s])
+    for s, ref in (("u", "u_ref_mps"), ("h", "h_ref_m"), ("phi", "phi_ref_rad"))}
 
 #: Code of the straight-leg phase in the log's ``phase`` column (``guidance.waypoints.Phase``).
 STRAIGHT_PHASE = 2
@@ -123,11 +134,25 @@ def _finite_or_nan(values: np.ndarray, fn) -> float:
     return float(fn(values)) if values.size else float("nan")
 
 
-def planned_turn_rad(north_m, east_m) -> float:
-    """Sum of the absolute bearing changes at the interior waypoints of a polyline, rad."""
+def planned_turn_rad(north_m, east_m, turn_radius_m: float = 0.0) -> float:
+    """The heading change a polyline asks of an aircraft that turns with radius R, rad: the
+    sum of the absolute bearing changes at its interior waypoints, except that a reversal
+    (two turns the same way adding up to 180 deg) across a leg of length d < 2 R counts the
+    least such an aircraft can turn there, the bulb of ``pi + 2 acos(d / (2 R))`` (330 deg
+    for the paddy field's 20 m lanes at R = 38.7 m), not the two corners' 180 deg.
+    ``turn_radius_m = 0`` (a point that turns on the spot): the plain sum."""
     n, e = np.asarray(north_m, float), np.asarray(east_m, float)
+    legs = np.hypot(np.diff(n), np.diff(e))
     bearing = np.arctan2(np.diff(e), np.diff(n))
-    return float(np.sum(np.abs((np.diff(bearing) + np.pi) % (2.0 * np.pi) - np.pi)))
+    turns = (np.diff(bearing) + np.pi) % (2.0 * np.pi) - np.pi  # turns[i] ends legs[i]
+    total = float(np.sum(np.abs(turns)))
+    for i in range(len(turns) - 1):
+        d = legs[i + 1]  # the leg between turn i and turn i + 1
+        if (d < 2.0 * turn_radius_m and turns[i] * turns[i + 1] > 0
+                and abs(abs(turns[i] + turns[i + 1]) - np.pi) < np.radians(1.0)):
+            total += (np.pi + 2.0 * np.arccos(d / (2.0 * turn_radius_m))
+                      - abs(turns[i]) - abs(turns[i + 1]))
+    return total
 
 
 def extra_heading_turns(psi_rad: np.ndarray, planned_rad: float, samples_per_s: int = 10

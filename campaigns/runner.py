@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aircraft.model import NOMINAL_AIRSPEED_MPS
 from campaigns.sil.flight_log import COLUMNS, FlightLog
 from campaigns.metrics import compute_metrics
 from campaigns.montecarlo import RunSpec, draw_runs
@@ -54,7 +55,7 @@ def _telemetry_observer(settings: CampaignSettings, spec: RunSpec, request: Tele
     from campaigns.telemetry.observer import TelemetryObserver
 
     mission = sil.mission_for(settings.mission_path)
-    g = sil.guidance_settings_for(sil.NOMINAL_AIRSPEED_MPS * spec.speed_scale,
+    g = sil.guidance_settings_for(NOMINAL_AIRSPEED_MPS * spec.speed_scale,
                                   settings.guidance_settings)
     parameters = ParameterTable.from_settings(g, DEFAULT_LOITER_RADIUS_M)
     link = VehicleLink(url_for_run(request.url, spec.index), mission, parameters,
@@ -98,7 +99,7 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
     except Exception as exc:  # noqa: BLE001 - a run's failure must not stop the campaign
         wall = time.perf_counter() - start
         partial = getattr(exc, "partial_log", None)
-        metrics = (compute_metrics(partial, _planned_turn(settings))
+        metrics = (compute_metrics(partial, _planned_turn(settings, spec))
                    if partial is not None and len(partial) else None)
         frame = traceback.extract_tb(exc.__traceback__)[-1]
         reason = (f"{type(exc).__name__}: {exc} "
@@ -111,7 +112,7 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
             link.end_flight("run finished", accept_uploads=False)
             link.close()
     wall = time.perf_counter() - start
-    metrics = compute_metrics(flight.log, _planned_turn(settings))
+    metrics = compute_metrics(flight.log, _planned_turn(settings, spec))
     status, reason = COMPLETED, ""
     if settings.max_sim_time_s == 0 and not metrics.mission_completed:
         status = FAILED
@@ -120,13 +121,16 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
     return RunOutcome(RunRecord(spec, status, reason, wall, metrics, flight.extra), flight.log)
 
 
-def _planned_turn(settings: CampaignSettings) -> float:
-    """The mission's planned turning, rad (:func:`campaigns.metrics.planned_turn_rad`)."""
+def _planned_turn(settings: CampaignSettings, spec: RunSpec) -> float:
+    """The mission's planned turning for this run's turn radius, rad
+    (:func:`campaigns.metrics.planned_turn_rad`)."""
     from campaigns.sil import loop as sil
     from campaigns.metrics import planned_turn_rad
 
     wps = sil.mission_for(settings.mission_path).waypoints
-    return planned_turn_rad([w.north_m for w in wps], [w.east_m for w in wps])
+    radius = sil.guidance_settings_for(NOMINAL_AIRSPEED_MPS * spec.speed_scale,
+                                       settings.guidance_settings).turn_radius_m
+    return planned_turn_rad([w.north_m for w in wps], [w.east_m for w in wps], radius)
 
 
 @dataclass(frozen=True)

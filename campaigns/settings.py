@@ -44,10 +44,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from aircraft.battery import BatteryParameters
+from aircraft.model import PLANT_DT_S
 from aircraft.plant import DivergenceLimits
 from campaigns.config import SettingsError, read_toml, settings_from_table, table_to_toml
 from guidance.laws import GUIDANCE_LAWS
-from guidance.settings import GuidanceSettings
+from guidance.settings import GUIDANCE_PERIOD_S, GuidanceSettings
 from smpc_autopilot.settings import SMPCSettings
 
 __all__ = ["CONTROLLERS", "GUIDANCE_LAWS", "WIND_DRAWS", "CampaignSettings", "SettingsError",
@@ -63,12 +64,11 @@ CONTROLLERS: dict[str, float] = {"smpc": 0.1, "lqmpc": 0.01}
 #: comparison's wind levels; :mod:`campaigns.montecarlo`).
 WIND_DRAWS: tuple[str, ...] = ("symmetric", "fixed")
 
-#: JSBSim integration step of the plant, s.
-PLANT_DT_S = 0.01
 #: Sampling period of the flight log, s (10 Hz).
 LOG_DT_S = 0.1
-#: Period of the guidance and the heading loop in the SIL loop, s.
-GUIDANCE_DT_S = 0.1
+#: The plant's integration step and the guidance period, s (one home each: aircraft.model,
+#: guidance.settings).
+GUIDANCE_DT_S = GUIDANCE_PERIOD_S
 
 #: The tables of ``campaign.toml``, in file order.
 TABLES: tuple[str, ...] = ("campaign", "plant", "guidance", "smpc", "qp")

@@ -21,9 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aircraft.earth import GRAVITY_MPS2
 from aircraft.model import NOMINAL_AIRSPEED_MPS
 from guidance.laws import make_guidance
-from guidance.settings import GRAVITY_MPS2, GuidanceSettings
+from guidance.settings import GuidanceSettings
 from guidance.waypoints import NavState, Phase, ReachEvent
 
 __all__ = ["CteStatistics", "KinematicAircraft", "KinematicFlight", "crosswind",

@@ -13,10 +13,13 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-__all__ = ["GRAVITY_MPS2", "LEG_TOLERANCE_M", "GuidanceSettings", "SettingsError"]
+from aircraft.earth import GRAVITY_MPS2
+from aircraft.model import NOMINAL_AIRSPEED_MPS
 
-#: Standard gravity, m/s^2 (the turn rate of a coordinated turn is ``g tan(phi) / V``).
-GRAVITY_MPS2 = 9.80665
+__all__ = ["GUIDANCE_PERIOD_S", "LEG_TOLERANCE_M", "GuidanceSettings", "SettingsError"]
+
+#: Period of the guidance and the heading loop, s (the paper's 0.1 s).
+GUIDANCE_PERIOD_S = 0.1
 #: A leg may fall short of the proximity radius by this much (rounding through latitude
 #: and longitude), m.
 LEG_TOLERANCE_M = 1e-3
@@ -111,8 +114,8 @@ class GuidanceSettings:
         acceleration of the heading reference, ``g / V`` times this rate.
     """
 
-    guidance_period_s: float = 0.1
-    airspeed_mps: float = 13.5
+    guidance_period_s: float = GUIDANCE_PERIOD_S
+    airspeed_mps: float = NOMINAL_AIRSPEED_MPS
     altitude_m: float = 100.0
     proximity_radius_m: float = 20.0
     max_acceptable_cte_m: float = 2.0

@@ -24,8 +24,9 @@ from __future__ import annotations
 
 import math
 
+from aircraft.earth import GRAVITY_MPS2
 from guidance.angles import wrap_pi
-from guidance.settings import GRAVITY_MPS2, GuidanceSettings
+from guidance.settings import GuidanceSettings
 
 __all__ = ["ReferenceSmoother", "track_heading"]
 

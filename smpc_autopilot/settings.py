@@ -12,17 +12,14 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-__all__ = ["SMPCSettings", "SettingsError", "LONG_STATES", "LAT_STATES", "TABLE_II_LONG",
-           "TABLE_II_LAT", "MEASURED_NOISE_LONG", "MEASURED_NOISE_LAT"]
+from aircraft.linear_models import TABLE_II_LAT, TABLE_II_LONG, TABLE_III_LAT, TABLE_III_LONG
 
-LONG_STATES = ("u", "alpha", "theta", "q", "h")
-LAT_STATES = ("v", "p", "r", "phi")
+__all__ = ["SMPCSettings", "SettingsError", "TABLE_II_LONG", "TABLE_II_LAT",
+           "MEASURED_NOISE_LONG", "MEASURED_NOISE_LAT"]
 
-#: The paper's Table II (uniform additive noise half-widths), in the state orders above. Taken
-#: as the per-step noise of the 0.1 s model it empties both sampled sets (d_u = 1.5 m/s
-#: against the 2 m/s box, accumulated over the horizon); it is not what the plant shows.
-TABLE_II_LONG = (1.5, 1e-2, 1e-2, 1e-2, 0.1)
-TABLE_II_LAT = (1.5, 1e-2, 1e-2, 1e-2)
+# The paper's Table II (``aircraft.linear_models``, uniform additive noise half-widths): taken
+# as the per-step noise of the 0.1 s model it empties both sampled sets (d_u = 1.5 m/s
+# against the 2 m/s box, accumulated over the horizon); it is not what the plant shows.
 
 #: The design's W: the largest 99th percentile of the plant's one-step residuals
 #: |x+ - A x - B u| over seeds 1-2, headings along and across the wind and mass 0.7-1.3,
@@ -122,8 +119,8 @@ class SMPCSettings:
     r_lat_diag: tuple[float, ...] = (1e6,)
     noise_long_halfwidth_si: tuple[float, ...] = MEASURED_NOISE_LONG
     noise_lat_halfwidth_si: tuple[float, ...] = MEASURED_NOISE_LAT
-    state_box_long_si: tuple[float, ...] = (2.0, 0.1, 0.1, 0.1, 2.0)
-    state_box_lat_si: tuple[float, ...] = (2.0, 0.1, 0.1, 0.1)
+    state_box_long_si: tuple[float, ...] = TABLE_III_LONG
+    state_box_lat_si: tuple[float, ...] = TABLE_III_LAT
     throttle_min: float = 0.0
     throttle_max: float = 1.0
     elevator_limit: float = 0.2

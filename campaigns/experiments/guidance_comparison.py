@@ -367,7 +367,8 @@ def tracks_figure(out_dir: str | Path, base: CampaignSettings, laws: tuple[str, 
     path = Path(path) if path is not None else out_dir / "tracks.png"
     north, east = planned_path(base.mission_path)
     points = list(zip(north.tolist(), east.tolist()))
-    diameter = 2.0 * guidance_settings_for(NOMINAL_AIRSPEED_MPS, base.guidance_settings).turn_radius_m
+    diameter = 2.0 * guidance_settings_for(NOMINAL_AIRSPEED_MPS,
+                                           base.guidance_settings).turn_radius_m
     zoom_label, centre, (first, _) = _zoom_center(points, diameter)
     cols = len(winds_mps)
     fig, axes = plt.subplots(2, cols, figsize=(5.2 * cols, 10.4), squeeze=False)

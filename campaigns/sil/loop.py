@@ -28,16 +28,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from aircraft.model import NOMINAL_AIRSPEED_MPS
 from campaigns.sil.flight_log import COLUMNS, FlightLog
 from campaigns.sil.loop_steps import NO_AUTOPILOT, LoopStepCounts, kind_code
 from campaigns.montecarlo import RunSpec
 from campaigns.settings import GUIDANCE_DT_S, LOG_DT_S, PLANT_DT_S, CampaignSettings
 
-__all__ = ["Flight", "fly", "NOMINAL_AIRSPEED_MPS", "time_cap_s", "plant_settings_for",
+__all__ = ["Flight", "fly", "time_cap_s", "plant_settings_for",
            "guidance_settings_for", "make_autopilot", "prepare"]
 
-#: Trim airspeed of the paper, m/s (scaled per run by the speed factor).
-NOMINAL_AIRSPEED_MPS = 13.5
 
 
 _COL = {name: i for i, name in enumerate(COLUMNS)}
@@ -130,7 +129,7 @@ def trim_schedule_at_mass(mass_scale: float):
     :func:`smpc_autopilot.trim_schedule.trim_schedule_from_provider` at the nominal mass,
     from JSBSim's trim alone (no linearization). Airspeeds the aircraft cannot trim at this
     mass are left out."""
-    from aircraft.linear_models import NOMINAL_ALTITUDE_M
+    from aircraft.model import NOMINAL_ALTITUDE_M
     from aircraft.model import ModelScales, load_fdm
     from aircraft.trim import TrimError, level_state, trim_wings_level
     from smpc_autopilot.trim_schedule import SCHEDULE_SPEED_SCALES, TrimSchedule

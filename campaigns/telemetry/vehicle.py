@@ -90,7 +90,8 @@ class Vehicle:
     """
 
     def __init__(self, url: str, options: VehicleOptions, autopilot_for=None) -> None:
-        from campaigns.sil.loop import NOMINAL_AIRSPEED_MPS, guidance_settings_for
+        from aircraft.model import NOMINAL_AIRSPEED_MPS
+        from campaigns.sil.loop import guidance_settings_for
 
         self.options = options
         base = guidance_settings_for(NOMINAL_AIRSPEED_MPS)

@@ -54,11 +54,12 @@ from __future__ import annotations
 import math
 from itertools import pairwise
 
+from aircraft.earth import GRAVITY_MPS2
 from guidance.angles import wrap_pi
 from guidance.cross_track import Leg
 from guidance.path_following.paths import LinePath
 from guidance.path_following.state import PathFollowingLaw, VehicleState
-from guidance.settings import GRAVITY_MPS2, LEG_TOLERANCE_M, GuidanceSettings
+from guidance.settings import LEG_TOLERANCE_M, GuidanceSettings
 from guidance.waypoints import GuidanceReference, Phase, ReachEvent, _points_of
 
 __all__ = ["PathFollowingGuidance", "WaypointUnreachable"]

@@ -157,3 +157,22 @@ def test_planned_turn_and_extra_heading_turns_closed_form():
     extra = extra_heading_turns(psi, 0.5 * math.pi)
     assert abs(extra - 1.0) < 0.03          # 1 s means lose half a second at each end
     assert math.isnan(extra_heading_turns(psi, float("nan")))
+
+
+def test_a_reversal_across_a_lane_narrower_than_two_radii_is_planned_as_its_bulb():
+    import math
+
+    from campaigns.metrics import planned_turn_rad
+
+    # lawnmower: 200 m north, 20 m east, 200 m south, 20 m east, 200 m north
+    north, east = [0, 200, 200, 0, 0, 200], [0, 0, 20, 20, 40, 40]
+    assert math.isclose(planned_turn_rad(north, east), 4 * 0.5 * math.pi)  # turns on the spot
+    radius = 38.7
+    bulb = math.pi + 2.0 * math.acos(20.0 / (2.0 * radius))
+    assert math.isclose(planned_turn_rad(north, east, radius), 2 * bulb)
+    assert math.degrees(bulb) == pytest.approx(330.0, abs=0.5)
+    # lanes wider than two radii: the corners' 180 deg per reversal, as without a radius
+    assert math.isclose(planned_turn_rad(north, east, 9.0), 2 * math.pi)
+    # an open square whose sides fit two turns: its corners, 270 deg
+    assert math.isclose(planned_turn_rad([0, 100, 100, 0, 0], [0, 0, 100, 100, 0], 40.0),
+                        1.5 * math.pi)

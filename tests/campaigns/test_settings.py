@@ -8,10 +8,11 @@ import math
 import pytest
 
 from aircraft.battery import BatteryParameters
+from aircraft.earth import GRAVITY_MPS2
 from aircraft.plant import DivergenceLimits
 from campaigns.settings import (TABLES, CampaignPlantSettings, CampaignSettings, QPSettings,
                                 SettingsError, load_campaign)
-from guidance.settings import GRAVITY_MPS2, GuidanceSettings
+from guidance.settings import GuidanceSettings
 from smpc_autopilot.settings import SMPCSettings
 
 

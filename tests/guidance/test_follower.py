@@ -9,12 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from aircraft.earth import GRAVITY_MPS2
 from guidance.kinematic import KinematicAircraft, crosswind, fly_mission
 from guidance.laws import make_guidance
 from guidance.mission_files import load_mission
 from guidance.path_following import (L1Law, NPFGLaw, NPFGSettings, PathFollowingGuidance,
                                      WaypointUnreachable)
-from guidance.settings import GRAVITY_MPS2, GuidanceSettings
+from guidance.settings import GuidanceSettings
 from guidance.waypoints import NavState, Phase
 
 CAMPAIGNS = Path(__file__).resolve().parents[2] / "campaigns"
