@@ -1,4 +1,5 @@
-"""Command-line plumbing shared by the project's scripts: one-line errors, exit code 2."""
+"""Command-line plumbing shared by every command line of the project (``campaigns`` CLIs and
+``scripts/``): one-line errors, exit code 2."""
 
 from __future__ import annotations
 
@@ -11,10 +12,11 @@ __all__ = ["OneLineParser", "RaisingParser", "UsageError", "positive_float", "sc
 
 
 class OneLineParser(argparse.ArgumentParser):
-    """``argparse`` that reports a bad option as one line on stderr and exits 2."""
+    """``argparse`` that reports a bad option as one line on stderr (``PROG: error: ...``)
+    and exits 2."""
 
     def error(self, message: str) -> None:  # noqa: D102 - argparse's hook
-        fail(f"{self.prog}: {message}")
+        fail(f"{self.prog}: error: {message}")
 
 
 class UsageError(Exception):

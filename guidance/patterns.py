@@ -8,20 +8,17 @@ generators rebuild them from what it states (see ``campaigns/MISSIONS.md``):
 * :func:`square_spiral`: the polygonal chain winding around the Four Seasons Hotel and
   Tower (urban patrol).
 
-``python -m guidance.patterns [--out DIR]`` writes ``landslide.plan``, ``paddy.plan`` and
-``urban.plan`` (default: the ``campaigns`` folder); the tests check that the shipped files
+``python scripts/write_missions.py [--out DIR]`` writes ``landslide.plan``, ``paddy.plan``
+and ``urban.plan`` (default: the ``campaigns`` folder); the tests check that the shipped files
 are what these functions give.
 """
 
 from __future__ import annotations
 
-import argparse
 import math
-import sys
 from itertools import pairwise
-from pathlib import Path
 
-from guidance.mission_files import Mission, mission_from_local, write_plan
+from guidance.mission_files import Mission, mission_from_local
 from guidance.settings import GuidanceSettings
 
 __all__ = ["HOMES", "MISSION_NAMES", "lawnmower", "nested_squares", "paper_mission",
@@ -158,26 +155,3 @@ def paper_mission(name: str, settings: GuidanceSettings | None = None) -> Missio
     return mission_from_local(HOMES[name], [(n, e, altitude) for n, e in points],
                               source=name, cruise_speed_mps=settings.airspeed_mps,
                               min_leg_m=settings.proximity_radius_m)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Write the three missions as ``.plan`` files."""
-    parser = argparse.ArgumentParser(prog="python -m guidance.patterns",
-                                     description="Write the paper's three missions.")
-    parser.add_argument("--out", type=Path,
-                        default=Path(__file__).resolve().parent.parent / "campaigns",
-                        help="folder for landslide.plan, paddy.plan, urban.plan")
-    args = parser.parse_args(argv)
-    if not args.out.is_dir():
-        print(f"python -m guidance.patterns: error: --out {args.out}: not a folder",
-              file=sys.stderr)
-        return 2
-    for name in MISSION_NAMES:
-        mission = paper_mission(name)
-        path = write_plan(mission, args.out / f"{name}.plan")
-        print(f"{path}: {len(mission.waypoints)} waypoints, {mission.path_length_m:.0f} m")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

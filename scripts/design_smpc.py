@@ -10,21 +10,16 @@ Bad settings exit 2 with one line on stderr, nothing written.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
 from pathlib import Path
 
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, exit 2
-        sys.stderr.write(f"design_smpc: {message}\n")
-        sys.exit(2)
+from campaigns.cli import OneLineParser
 
 
 def main(argv=None) -> int:
-    p = _Parser(description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="design_smpc", description=__doc__.splitlines()[0])
     p.add_argument("--settings", type=Path,
                    help="TOML file with an [smpc] table of SMPCSettings fields "
                         "(a campaign.toml is one)")

@@ -15,12 +15,12 @@ Exit status 0, or 2 with one line on stderr for a malformed mission or bad argum
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 _ROOT = Path(__file__).resolve().parent.parent
 
+from campaigns.cli import OneLineParser
 from campaigns.config import SettingsError as FileError
 from campaigns.config import load_settings
 from guidance.kinematic import crosswind, fly_mission
@@ -29,12 +29,6 @@ from guidance.settings import GuidanceSettings, SettingsError
 
 PROG = "plot_mission.py"
 MISSIONS = ("landslide", "paddy", "urban")
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit 2
-        print(f"{PROG}: error: {message}", file=sys.stderr)
-        sys.exit(2)
 
 
 def mission_path(text: str) -> Path:
@@ -93,7 +87,7 @@ def summary_line(name: str, mission, flight, wind: float, settings: GuidanceSett
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = _Parser(prog=PROG, description=__doc__.split("\n\n")[0])
+    parser = OneLineParser(prog=PROG, description=__doc__.split("\n\n")[0])
     parser.add_argument("mission", help="landslide | paddy | urban | path to a mission file")
     parser.add_argument("--out", type=Path, default=None,
                         help="PNG to write (default: MISSION_track.png here)")

@@ -15,7 +15,6 @@ Exit status 0 when both flights completed, 1 otherwise, 2 for bad input.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -25,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from campaigns.cli import RaisingParser, UsageError
 from campaigns.sil.flight_log import atomic_write_text
 from campaigns.sil.loop_steps import KINDS, LOOPS, pooled, shares
 from campaigns.metrics import DEVIATION_BOUNDS
@@ -179,17 +179,8 @@ def trajectory_3d(logs: dict, settings: CampaignSettings, path: Path) -> None:
     plt.close(fig)
 
 
-class _UsageError(Exception):
-    pass
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:
-        raise _UsageError(message)
-
-
 def main(argv: list[str] | None = None) -> int:
-    p = _Parser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[0])
+    p = RaisingParser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[0])
     p.add_argument("scenario", nargs="?", default="urban")
     p.add_argument("--out", default=None)
     p.add_argument("--seed", type=int, default=0)
@@ -208,12 +199,12 @@ def main(argv: list[str] | None = None) -> int:
         for dt, name in ((args.smpc_dt, "smpc"), (args.lqmpc_dt, "lqmpc")):
             replace(base, controller=name, controller_dt_s=dt)
         if args.workers < 1:
-            raise _UsageError("--workers: expected an integer >= 1")
+            raise UsageError("--workers: expected an integer >= 1")
         out = Path(args.out) if args.out else Path("results") / (
             f"compare-{scenario.name}-{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}")
         if out.exists() and not out.is_dir():
-            raise _UsageError(f"--out {out}: exists and is not a folder")
-    except (_UsageError, SettingsError, ScenarioError) as exc:
+            raise UsageError(f"--out {out}: exists and is not a folder")
+    except (UsageError, SettingsError, ScenarioError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     result = compare(base, out, wind_mps=args.wind, lqmpc_dt_s=args.lqmpc_dt,

@@ -32,3 +32,18 @@ def test_script_exit_2_with_one_line_for_a_malformed_mission(tmp_path):
                               str(tmp_path / "none.plan")], capture_output=True, text=True,
                              timeout=60)
     assert missing.returncode == 2 and len(missing.stderr.splitlines()) == 1
+
+
+def test_write_missions_writes_the_shipped_files(tmp_path):
+    """``scripts/write_missions.py`` writes the three missions as shipped in campaigns/."""
+    script = ROOT / "scripts" / "write_missions.py"
+    result = subprocess.run([sys.executable, str(script), "--out", str(tmp_path)],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    for name in NAMES:
+        assert (tmp_path / f"{name}.plan").read_text() == (
+            ROOT / "campaigns" / f"{name}.plan").read_text()
+    bad = subprocess.run([sys.executable, str(script), "--out", str(tmp_path / "none")],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and len(bad.stderr.splitlines()) == 1
+    assert "not a folder" in bad.stderr
