@@ -364,5 +364,5 @@ def step_both(autopilot, schedule, x_long, x_lat, reference: AttitudeReference
                                   d_known=d_turn)
     u_lat, rec_lat = lat.track(x_lat, T.x_trim, T.u_trim, np.array([reference.phi_ref_rad]))
     cmd = Command(throttle=float(u_long[0]), elevator=float(u_long[1]),
-                          aileron=float(u_lat[0]))
+                  aileron=float(u_lat[0]))
     return AutopilotOutput(command=cmd, longitudinal=rec_long, lateral=rec_lat)
