@@ -1,18 +1,8 @@
 """``python -m campaigns.compare REF NEW``: does NEW fly like REF, within tolerances?
 
 REF and NEW are campaign folders written by ``python -m campaigns.run`` (or two single run
-CSVs). Runs are paired by index and seed; for each pair:
-
-* horizontal and vertical deviation between the two tracks, aligned by time and aligned by
-  progress along the planned path (:mod:`campaigns.compare.align`: a run that flies the same
-  path a little later deviates under the first, not under the second);
-* difference in final progress along the planned path;
-* differences in straight-leg CTE RMS and maximum, in the share of samples outside Table
-  III's box (worst state), in battery used, in simulated time, in waypoints reached; and
-  the two runs' status (a run that completed in REF and failed in NEW fails the pair).
-
-The wall-clock columns of the logs (:data:`campaigns.sil.flight_log.TIMING_COLUMNS`) and the
-timing metrics of the records are never compared: they differ between identical runs.
+CSVs). Runs are paired by index and seed and compared metric by metric
+(:mod:`campaigns.compare.comparison` says which metrics and how; wall-clock columns never).
 Tolerances come from ``--tolerances FILE`` (a ``[tolerances]`` table, see
 ``campaigns/compare/tolerances.toml`` for the defaults and :class:`Tolerances`).
 
