@@ -64,6 +64,13 @@ class AttitudeReference:
     phi_ref_rad: float
 
 
+#: The status of a step whose deviation lies outside the design's domain (no QP is solved).
+OUTSIDE_DOMAIN = "OUTSIDE_DOMAIN"
+#: Codes of :attr:`LoopStepRecord.status_code` (the flight log's ``qp_*_status`` columns;
+#: the log writes -1 where no autopilot ran).
+QP_STATUS_CODES = {"solved": 0, "failed": 1, "outside_domain": 2}
+
+
 @dataclass(frozen=True)
 class LoopStepRecord:
     """One loop's step: QP status, iterations, solve time (build + solve, s), whether a
@@ -83,6 +90,14 @@ class LoopStepRecord:
     dx: tuple
     kappa: float = 1.0
     dx_qp: tuple = ()
+
+    @property
+    def status_code(self) -> int:
+        """The step's QP outcome as a number (:data:`QP_STATUS_CODES`): 0 the hard QP
+        solved, 2 the deviation was outside the design's domain (no QP), 1 any other."""
+        if self.status == OUTSIDE_DOMAIN:
+            return QP_STATUS_CODES["outside_domain"]
+        return QP_STATUS_CODES["solved" if self.fallback_kind == "" else "failed"]
 
 
 @dataclass(frozen=True)
@@ -272,7 +287,7 @@ class LoopController:
             status, kind = sol.status, ""
             self.counts["hard"] += 1
         else:
-            status = "OUTSIDE_DOMAIN" if sol is None else sol.status
+            status = OUTSIDE_DOMAIN if sol is None else sol.status
             soft = self.soft.solve(dx, u_t - loop.u_trim) if self.soft is not None else None
             if soft is not None:
                 t_total += soft.solve_time_s

@@ -348,8 +348,8 @@ def _log_row(row, s, ref, phi_ref, command, out, compute, solves, fallbacks, rea
     if out is not None:
         lon, lat = out.longitudinal, out.lateral
         row[c["qp_long_status"]:c["qp_lat_solve_s"] + 1] = (
-            _status_code(lon.status), lon.iterations, lon.solve_time_s,
-            _status_code(lat.status), lat.iterations, lat.solve_time_s)
+            lon.status_code, lon.iterations, lon.solve_time_s,
+            lat.status_code, lat.iterations, lat.solve_time_s)
         row[c["loop_long_kind"]] = kind_code(lon.fallback_kind)
         row[c["loop_lat_kind"]] = kind_code(lat.fallback_kind)
         row[c["loop_long_kappa"]] = getattr(lon, "kappa", 1.0)
@@ -358,16 +358,3 @@ def _log_row(row, s, ref, phi_ref, command, out, compute, solves, fallbacks, rea
         row[c["qp_long_status"]:c["qp_lat_solve_s"] + 1] = (-1, 0, 0, -1, 0, 0)
         row[c["loop_long_kind"]] = row[c["loop_lat_kind"]] = NO_AUTOPILOT
     row[c["qp_solves"]:c["wall_s"] + 1] = (solves, fallbacks, compute, wall)
-
-
-#: Codes of the log's ``qp_*_status`` columns.
-QP_STATUS_CODES = {"solved": 0, "failed": 1, "outside_domain": 2}
-
-
-def _status_code(status: str) -> int:
-    """0: the QP solved; 2: dx outside the design's domain (no QP, fallback); 1: any other
-    solver status (fallback). -1 is written when no autopilot ran."""
-    text = str(status).upper()
-    if text == "OUTSIDE_DOMAIN":
-        return 2
-    return 0 if text.endswith("SOLVED") else 1

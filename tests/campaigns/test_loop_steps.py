@@ -67,3 +67,18 @@ def test_describe_shares_is_one_line_in_percent():
     assert line == ("loop steps served by the hard QP: longitudinal 75.0 %, lateral 25.0 % "
                     "(soft QP 0.0 %, 75.0 %; linear feedback 25.0 %, 0.0 %)")
     assert "n/a" in describe_shares(shares(empty_counts()))
+
+
+def test_status_code_of_each_way_a_step_is_served():
+    """The log's qp_*_status codes come from the record, not from parsing solver text."""
+    from smpc_autopilot.autopilot import OUTSIDE_DOMAIN, QP_STATUS_CODES, LoopStepRecord
+
+    def record(status, kind):
+        return LoopStepRecord(status=status, iterations=3, solve_time_s=1e-4,
+                              fallback=bool(kind), fallback_kind=kind, du=(0.0,), dx=(0.0,))
+
+    assert record("PIQP_SOLVED", "").status_code == QP_STATUS_CODES["solved"] == 0
+    assert record("SOFT_OPTIMAL", "").status_code == 0       # DAQP's solved-within-tolerance
+    assert record("PIQP_PRIMAL_INFEASIBLE", "soft_qp").status_code == 1
+    assert record("INFEASIBLE", "linear_feedback").status_code == 1
+    assert record(OUTSIDE_DOMAIN, "soft_qp").status_code == 2
