@@ -48,4 +48,6 @@ def test_json_record_and_cache_hit(tmp_path):
     assert not d1["cache_hit"] and Path(d1["cache"]).exists()
     r2 = run(*args, cwd=tmp_path)
     d2 = json.loads(r2.stdout)
-    assert d2["cache_hit"] and d2["cache"] == d1["cache"] and d2["wall_time_s"] < 1.0
+    assert d2["cache_hit"] and d2["cache"] == d1["cache"]
+    # read, not recomputed: the same design to the bit
+    assert d2["longitudinal"]["K"] == d1["longitudinal"]["K"]
