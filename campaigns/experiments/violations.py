@@ -301,7 +301,7 @@ def check_guarantee(runs: CampaignRuns, confidence: float = DEFAULT_CONFIDENCE,
         f"{zero_runs:.3f} even with no run outside, so it can show epsilon = {eps:g} only "
         f"from {runs_needed} runs at confidence {confidence:g}.",
         "The theory's premise is q drawn i.i.d. at every step on the linear model; a flight "
-        "holds mass, speed and inertia fixed for the whole run (python -m "
+        "holds mass, speed and inertia fixed for the whole run (python "
         "scripts/validate_smpc.py checks both premises on the linear models).",
     ]
     exceeding = [name for name, e in states.items() if e["upper_bound"] > eps]
