@@ -47,7 +47,7 @@ def build_parser() -> RaisingParser:
     p.add_argument("--backend", choices=("piqp", "daqp"), default=d.backend,
                    help=f"QP solver (default {d.backend})")
     p.add_argument("--cache-dir", type=Path, default=None,
-                   help="design cache (default .cache/smpc)")
+                   help="design cache (default: $MH850_CACHE_DIR or ~/.cache/mh850/smpc)")
     return p
 
 
@@ -110,12 +110,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
 
-    from smpc_autopilot.design import DEFAULT_CACHE_DIR, design_smpc
+    from smpc_autopilot.design import design_smpc
     from smpc_autopilot.settings import SMPCSettings
     from smpc_autopilot.validation import linear_monte_carlo
 
     design_settings = SMPCSettings()
-    design = design_smpc(design_settings, cache_dir=args.cache_dir or DEFAULT_CACHE_DIR)
+    design = design_smpc(design_settings, cache_dir=args.cache_dir)
     print(f"{PROG}: design {design.cache_path} ({'cached' if design.cache_hit else 'computed'})",
           file=sys.stderr)
     try:

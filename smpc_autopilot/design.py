@@ -42,7 +42,7 @@ from .uncertainty import UncertainModel, build_uncertain_models, interpolation_e
 from .trim_schedule import TrimSchedule, trim_schedule_from_provider
 
 __all__ = ["LoopDesign", "SMPCDesign", "design_smpc", "design_loop", "default_models_provider",
-           "DEFAULT_CACHE_DIR", "loop_limits"]
+           "loop_limits"]
 
 def default_cache_dir() -> Path:
     """The per-user design cache: ``$MH850_CACHE_DIR`` if set, else
@@ -54,7 +54,6 @@ def default_cache_dir() -> Path:
     return Path(base) / "mh850" / "smpc"
 
 
-DEFAULT_CACHE_DIR = None  # resolved per call by default_cache_dir()
 _OFFLINE_MODULES = ("settings.py", "uncertainty.py", "gain.py", "cost.py", "sampling.py",
                     "tightening.py", "reduction.py", "design.py", "trim_schedule.py")
 _ARRAYS = ("K", "P", "P_expected", "S", "G_v", "G_t", "G_x", "G_ax", "h", "v_lo", "v_hi",
@@ -534,7 +533,7 @@ def _load(path: Path, settings: SMPCSettings, key: str) -> SMPCDesign:
 
 
 def design_smpc(settings: SMPCSettings | None = None, models_provider=None,
-                cache_dir: str | Path | None = DEFAULT_CACHE_DIR, use_cache: bool = True
+                cache_dir: str | Path | None = None, use_cache: bool = True
                 ) -> SMPCDesign:
     """The whole offline step for both loops (cached); see the module docstring.
 

@@ -56,6 +56,14 @@ class TrimSchedule:
         if self.x_long.shape != (len(v), 5) or self.u_long.shape != (len(v), 2):
             raise ValueError("trim schedule tables do not match the airspeeds")
 
+    @classmethod
+    def from_rows(cls, rows) -> "TrimSchedule":
+        """From ``(u, x_trim, u_trim)`` rows in any order (sorted here by the airspeed u)."""
+        rows = sorted(rows, key=lambda r: r[0])
+        return cls(airspeed_mps=np.array([float(r[0]) for r in rows]),
+                   x_long=np.array([np.asarray(r[1], float) for r in rows]),
+                   u_long=np.array([np.asarray(r[2], float) for r in rows]))
+
     def at(self, airspeed_mps: float) -> tuple[np.ndarray, np.ndarray]:
         """``(x_trim, u_trim)`` interpolated at ``airspeed_mps`` (held at the table ends)."""
         v = self.airspeed_mps
@@ -75,7 +83,4 @@ def trim_schedule_from_provider(provider, dt_s: float,
         # keyed on the body-axis u of the trim: the state u_ref stands in for
         rows.append((float(lon.x_trim[0]), np.asarray(lon.x_trim, float),
                      np.asarray(lon.u_trim, float)))
-    rows.sort(key=lambda r: r[0])
-    return TrimSchedule(airspeed_mps=np.array([r[0] for r in rows]),
-                        x_long=np.array([r[1] for r in rows]),
-                        u_long=np.array([r[2] for r in rows]))
+    return TrimSchedule.from_rows(rows)

@@ -148,10 +148,7 @@ def trim_schedule_at_mass(mass_scale: float):
     if len(rows) < 2:
         raise RuntimeError(f"no trim schedule at mass scale {mass_scale}: fewer than two "
                            "airspeeds trim")
-    rows.sort(key=lambda r: r[0])
-    return TrimSchedule(airspeed_mps=np.array([r[0] for r in rows]),
-                        x_long=np.array([r[1] for r in rows]),
-                        u_long=np.array([r[2] for r in rows]))
+    return TrimSchedule.from_rows(rows)
 
 
 def guidance_settings_for(airspeed_mps: float, base=None):
