@@ -105,9 +105,11 @@ class Battery:
         self._i0 = parameters.no_load_current_a
         self._eta = parameters.efficiency
 
-    def electric(self, torque_nm: float, speed_radps: float) -> tuple[float, float]:
-        """Current [A] and voltage [V] for a propeller torque and speed (equation (battery))."""
-        torque = torque_nm if torque_nm > 0.0 else 0.0
+    def electric(self, torque_nm, speed_radps):
+        """Current [A] and voltage [V] for a propeller torque and speed (equation (battery)),
+        numbers or arrays of the same shape (a negative torque, the windmilling propeller,
+        draws no current)."""
+        torque = np.maximum(torque_nm, 0.0)
         current = self._i0 + self._di_dtau * torque
         voltage = (speed_radps - self._r1 * torque) * self._v_per_radps
         return current, voltage
@@ -115,11 +117,12 @@ class Battery:
     def power_w(self, torque_nm: float, speed_radps: float) -> float:
         """Power drawn from the cells, ``V I / eta_b`` [W]."""
         current, voltage = self.electric(torque_nm, speed_radps)
-        return voltage * current / self._eta
+        return float(voltage * current / self._eta)
 
     def step(self, torque_nm: float, speed_radps: float, dt_s: float) -> None:
         """``E <- E - V I dt / eta_b`` with ``I, V`` from this step's torque and speed."""
-        self.current_a, self.voltage_v = self.electric(torque_nm, speed_radps)
+        current, voltage = self.electric(torque_nm, speed_radps)
+        self.current_a, self.voltage_v = float(current), float(voltage)
         self.energy_j -= self.voltage_v * self.current_a * dt_s / self._eta
 
     def integrate(self, torques_nm: np.ndarray, speeds_radps: np.ndarray, dt_s: float) -> None:
@@ -129,9 +132,7 @@ class Battery:
             E <- E - (dt / eta_b) sum_k V_k I_k,
 
         with ``current_a`` and ``voltage_v`` those of the last step."""
-        torque = np.maximum(torques_nm, 0.0)
-        current = self._i0 + self._di_dtau * torque
-        voltage = (speeds_radps - self._r1 * torque) * self._v_per_radps
+        current, voltage = self.electric(torques_nm, speeds_radps)
         self.energy_j -= float(np.dot(voltage, current)) * dt_s / self._eta
         self.current_a, self.voltage_v = float(current[-1]), float(voltage[-1])
 

@@ -243,7 +243,7 @@ def trim_wings_level(fdm: jsbsim.FGFDMExec, airspeed_mps: float = NOMINAL_AIRSPE
     shaft_power_w = fdm[P.ENGINE_POWER_HP] * P.W_PER_HP
     max_shaft_power_w = shaft_power_w / throttle if throttle > 0 else float("nan")
     cells = Battery(battery)
-    current_a, voltage_v = cells.electric(torque_nm, speed_radps)
+    current_a, voltage_v = map(float, cells.electric(torque_nm, speed_radps))
     return TrimResult(
         airspeed_mps=airspeed_mps,
         altitude_m=altitude_m,
