@@ -17,7 +17,7 @@ def main(argv=None) -> int:
     from smpc_autopilot.design import design_smpc
     from smpc_autopilot.settings import SettingsError, SMPCSettings
 
-    p = OneLineParser(prog="python scripts/codegen_smpc.py",
+    p = OneLineParser(prog="codegen_smpc.py",
                       description="Generate the SMPC step as C99 for the autopilot chip.")
     p.add_argument("--settings", help="design settings TOML, an [smpc] table (default: the "
                    "defaults)")
@@ -31,7 +31,7 @@ def main(argv=None) -> int:
         settings = (load_settings(args.settings, SMPCSettings, "smpc") if args.settings
                     else SMPCSettings())
     except (SettingsError, ValueError) as exc:
-        fail(f"codegen: {exc}")
+        fail(f"codegen_smpc.py: error: {exc}")
     design = design_smpc(settings)
     manifest = generate(design, args.out, cs)
     for name, info in manifest["loops"].items():

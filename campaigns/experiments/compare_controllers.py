@@ -197,7 +197,10 @@ def main(argv: list[str] | None = None) -> int:
                                 wind_to_deg=scenario.wind_to_deg,
                                 max_sim_time_s=args.max_sim_time)
         for dt, name in ((args.smpc_dt, "smpc"), (args.lqmpc_dt, "lqmpc")):
-            replace(base, controller=name, controller_dt_s=dt)
+            try:
+                replace(base, controller=name, controller_dt_s=dt)
+            except SettingsError as exc:  # named by this CLI's option, not campaigns.run's
+                raise UsageError(f"--{name}-dt: {str(exc).split(': ', 1)[-1]}") from None
         if args.workers < 1:
             raise UsageError("--workers: expected an integer >= 1")
         out = Path(args.out) if args.out else Path("results") / (

@@ -56,3 +56,8 @@ def test_bad_input_exits_2(tmp_path, capsys):
     assert main(["nowhere", "--out", str(tmp_path / "o")]) == 2
     assert capsys.readouterr().err.count("\n") == 1
     assert not (tmp_path / "o").exists()
+    for option in ("--smpc-dt", "--lqmpc-dt"):
+        assert main(["paddy", option, "-1", "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"{option}: expected a multiple" in err, err
+        assert not (tmp_path / "o").exists()
