@@ -56,6 +56,9 @@ def build_parser() -> argparse.ArgumentParser:
                              "home, as ArduPilot, MAVProxy and Mission Planner have it")
     parser.add_argument("--wait-timeout", type=positive_float, default=600.0,
                         help="seconds to wait for each mission upload before exiting (600)")
+    parser.add_argument("--config", metavar="FILE",
+                        help="fly with the [plant], [guidance], [smpc] and [qp] tables (and "
+                             "the turbulence) of a campaign.toml; the flags above set the rest")
     return parser
 
 
@@ -87,12 +90,20 @@ def main(argv: list[str] | None = None, autopilot_for=None) -> int:
         except (ScenarioError, MissionFileError, OSError) as error:
             fail(f"{PROG}: {error}")
         wind_to_deg = scenario.wind_to_deg
+    tables = None
+    if args.config:
+        from campaigns.settings import SettingsError, load_campaign
+
+        try:
+            tables = load_campaign(args.config)
+        except SettingsError as error:
+            fail(f"{PROG}: error: {error}")
     wanted = args.missions if args.missions is not None else (1 if first is not None else 0)
     options = VehicleOptions(controller=args.controller, guidance=args.guidance,
                              speedup=speedup, seed=args.seed,
                              wind_mps=args.wind, wind_to_deg=wind_to_deg,
                              max_sim_time_s=args.max_sim_time or DEFAULT_FLIGHT_LIMIT_S,
-                             home_item=not args.no_home_item)
+                             home_item=not args.no_home_item, tables=tables)
     try:
         vehicle = Vehicle(args.mavlink, options, autopilot_for)
     except Exception as error:  # noqa: BLE001 - pymavlink raises bare exceptions for bad URLs

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import tempfile
 import time
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -51,6 +52,10 @@ class VehicleOptions:
     home_item : bool
         Missions carry home as item 0 (ArduPilot's convention: MAVProxy, Mission Planner);
         False: MAVLink's default, without it (QGroundControl with a generic vehicle).
+    tables : CampaignSettings, optional
+        A campaign whose ``[plant]``, ``[guidance]``, ``[smpc]`` and ``[qp]`` tables and
+        turbulence every flight takes (``campaigns.fly --config``); its mission, runs,
+        draws, wind and time limit are not used. None: the default tables.
     """
 
     controller: str = "smpc"
@@ -61,6 +66,7 @@ class VehicleOptions:
     wind_to_deg: float = 0.0
     max_sim_time_s: float = DEFAULT_FLIGHT_LIMIT_S
     home_item: bool = True
+    tables: object = None
 
 
 @dataclass(frozen=True)
@@ -94,7 +100,9 @@ class Vehicle:
         from campaigns.sil.loop import guidance_settings_for
 
         self.options = options
-        base = guidance_settings_for(NOMINAL_AIRSPEED_MPS)
+        tables = options.tables
+        base = guidance_settings_for(NOMINAL_AIRSPEED_MPS,
+                                     None if tables is None else tables.guidance_settings)
         parameters = ParameterTable.from_settings(base, DEFAULT_LOITER_RADIUS_M)
         self.link = VehicleLink(url, None, parameters, base_settings=base,
                                 home_item=options.home_item)
@@ -106,12 +114,14 @@ class Vehicle:
         from campaigns.settings import CampaignSettings
 
         o = self.options
-        return CampaignSettings(scenario=scenario, mission_path=mission_path,
-                                controller=o.controller, guidance=o.guidance,
-                                controller_dt_s=0.1 if o.controller == "smpc" else 0.01,
-                                seed=o.seed, runs=1, uncertainty=0.0,
-                                wind_max_mps=abs(o.wind_mps), wind_to_deg=o.wind_to_deg,
-                                max_sim_time_s=o.max_sim_time_s)
+        flight = dict(scenario=scenario, mission_path=mission_path,
+                      controller=o.controller, guidance=o.guidance,
+                      controller_dt_s=0.1 if o.controller == "smpc" else 0.01,
+                      seed=o.seed, runs=1, uncertainty=0.0, wind_max_mps=abs(o.wind_mps),
+                      wind_to_deg=o.wind_to_deg, max_sim_time_s=o.max_sim_time_s)
+        if o.tables is None:
+            return CampaignSettings(**flight)
+        return dataclasses.replace(o.tables, **flight)
 
     def _spec(self):
         from campaigns.montecarlo import RunSpec

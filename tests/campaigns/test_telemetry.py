@@ -513,3 +513,34 @@ def test_mavproxy_loads_a_wpl_file_changes_a_parameter_and_flies_rtl(tmp_path):
             distance.append(math.hypot(*local(message.lat, message.lon)))
     assert max(airspeed) > 15.0 and min(airspeed) < 14.0  # 13.5 at the start, then 15.5
     assert distance and min(distance) < 100.0, distance[-5:]
+
+
+def test_the_vehicle_flies_a_campaign_toml_s_tables(tmp_path, short_mission):
+    """``campaigns.fly --config FILE``: the ground station sees the file's guidance (its
+    turn-rate limit as NAV_TURN_RATE) and the flight takes the file's tables; a bad file is
+    one line and exit 2."""
+    from campaigns.settings import CampaignSettings, load_campaign
+    from campaigns.telemetry.vehicle import Vehicle, VehicleOptions
+    from guidance.settings import GuidanceSettings
+
+    toml = tmp_path / "campaign.toml"
+    toml.write_text(CampaignSettings(scenario="short", mission_path=str(short_mission),
+                                     guidance_settings=GuidanceSettings(turn_rate_limit_dps=12.0,
+                                                                        heading_kp=2.5)
+                                     ).to_toml())
+    tables = load_campaign(toml)
+    vehicle = Vehicle(f"udpout:127.0.0.1:{free_udp_port()}", VehicleOptions(tables=tables))
+    try:
+        assert vehicle.link.parameters.values["NAV_TURN_RATE"] == 12.0
+        flight = vehicle._settings("uploaded", str(short_mission))
+        assert flight.guidance_settings.heading_kp == 2.5
+        assert flight.smpc == tables.smpc and flight.runs == 1 and flight.uncertainty == 0.0
+    finally:
+        vehicle.close()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(toml.read_text().replace("heading_kp = 2.5", "heading_kp = -1.0"))
+    out = subprocess.run([sys.executable, "-m", "campaigns.fly", "--mavlink",
+                          "udpout:127.0.0.1:1", "--config", str(bad)], capture_output=True,
+                         text=True, env=dict(os.environ, PYTHONPATH=str(REPO)), timeout=60)
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1 and "heading_kp" in out.stderr
