@@ -6,9 +6,11 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
+from pathlib import Path
 
-__all__ = ["OneLineParser", "RaisingParser", "UsageError", "positive_float", "scale_factor",
-           "fail"]
+__all__ = ["OneLineParser", "RaisingParser", "UsageError", "output_folder", "positive_float",
+           "scale_factor", "fail"]
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -53,3 +55,19 @@ def scale_factor(text: str) -> float:
     if value > 3.0:
         raise argparse.ArgumentTypeError(f"must be in (0, 3], got {text}")
     return value
+
+
+def output_folder(given: str | None, stem: str) -> Path:
+    """A command's ``--out``: the folder given, or ``results/STEM-<UTC time>`` (e.g.
+    ``results/landslide-smpc-20261216T120000Z``).
+
+    Raises
+    ------
+    UsageError
+        The path exists and is not a folder.
+    """
+    out = Path(given) if given else Path("results") / (
+        f"{stem}-{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}")
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out}: exists and is not a folder")
+    return out

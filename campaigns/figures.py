@@ -63,16 +63,15 @@ def load_logs(out_dir: str | Path, runs: int) -> dict[int, FlightLog]:
     return logs
 
 
-def draw_wind_arrow(ax, wind_to_deg: float, wind_max_mps: float) -> None:
+def draw_wind_arrow(ax, wind_to_deg: float, label: str) -> None:
     """An arrow in the lower centre of ``ax`` pointing where the air goes (east right,
-    north up), labelled with the intensity range."""
+    north up), with ``label`` beside it."""
     dx, dy = np.sin(np.radians(wind_to_deg)), np.cos(np.radians(wind_to_deg))
     x0, y0, length = 0.5, 0.1, 0.07
     ax.annotate("", xy=(x0 + length * dx, y0 + length * dy),
                 xytext=(x0 - length * dx, y0 - length * dy), xycoords="axes fraction",
                 arrowprops=dict(arrowstyle="-|>", color="black", lw=2.5))
-    ax.text(x0 + 0.1, y0, f"wind toward {wind_to_deg:.0f}°\n(±{wind_max_mps:g} m/s)",
-            transform=ax.transAxes, fontsize=8, va="center")
+    ax.text(x0 + 0.1, y0, label, transform=ax.transAxes, fontsize=8, va="center")
 
 
 def _tracks(logs, settings, path: Path) -> None:
@@ -84,7 +83,8 @@ def _tracks(logs, settings, path: Path) -> None:
     ax.plot(east, north, "r-", lw=1.2, label="planned path")
     ax.plot(east, north, "ro", ms=3)
     ax.plot(east[0], north[0], "ks", ms=6, label="first waypoint (start)")
-    draw_wind_arrow(ax, settings.wind_to_deg, settings.wind_max_mps)
+    draw_wind_arrow(ax, settings.wind_to_deg, f"wind toward {settings.wind_to_deg:.0f}°\n"
+                                              f"(±{settings.wind_max_mps:g} m/s)")
     ax.set_xlabel("east of home [m]")
     ax.set_ylabel("north of home [m]")
     ax.set_aspect("equal", adjustable="datalim")

@@ -15,10 +15,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
-from campaigns.scenarios import MISSIONS, ScenarioError, resolve_scenario
+from campaigns.scenarios import MISSIONS, ScenarioError, check_mission_file, resolve_scenario
 from campaigns.settings import (CONTROLLERS, GUIDANCE_LAWS, CampaignSettings, SettingsError,
                                 load_campaign)
 
@@ -30,6 +29,7 @@ _MAVLINK_SCHEMES = ("udpout:", "udpin:", "udp:", "udpbcast:", "tcp:", "tcpin:")
 
 from campaigns.cli import RaisingParser as _Parser  # noqa: E402
 from campaigns.cli import UsageError  # noqa: E402,F401 - raised for bad input, exit 2
+from campaigns.cli import output_folder  # noqa: E402
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -125,21 +125,8 @@ def _check_mavlink(url: str, runs: int) -> None:
         raise UsageError(f"--mavlink {exc}") from None
 
 
-def _check_mission(settings: CampaignSettings) -> None:
-    """Parse the mission now, so a bad file is a usage error before anything is written."""
-    from guidance.mission_files import load_mission
-
-    try:
-        mission = load_mission(settings.mission_path)
-    except (OSError, ValueError, KeyError) as exc:
-        raise UsageError(f"{settings.mission_path}: {str(exc).splitlines()[0]}") from None
-    if len(mission.waypoints) < 2:
-        raise UsageError(f"{settings.mission_path}: a mission needs at least 2 waypoints")
-
-
-def _check_out(out: Path, settings: CampaignSettings) -> None:
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {out}: exists and is not a folder")
+def _check_resume(out: Path, settings: CampaignSettings) -> None:
+    """A folder that holds a campaign already must hold this one (it is resumed)."""
     toml = out / "campaign.toml"
     if toml.exists():
         try:
@@ -186,11 +173,9 @@ def main(argv: list[str] | None = None) -> int:
         settings = _settings_from_args(args)
         if args.mavlink is not None:
             _check_mavlink(args.mavlink, settings.runs)
-        _check_mission(settings)
-        out = Path(args.out) if args.out else Path("results") / (
-            f"{settings.scenario}-{settings.controller}-"
-            f"{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}")
-        _check_out(out, settings)
+        check_mission_file(settings.mission_path)
+        out = output_folder(args.out, f"{settings.scenario}-{settings.controller}")
+        _check_resume(out, settings)
         if args.dask is not None:
             client = _connect_dask(args.dask)
     except (UsageError, SettingsError, ScenarioError) as exc:

@@ -11,7 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["MISSIONS", "WIND_TO_DEG", "Scenario", "ScenarioError", "resolve_scenario"]
+__all__ = ["MISSIONS", "WIND_TO_DEG", "Scenario", "ScenarioError", "resolve_scenario",
+           "check_mission_file"]
 
 _HERE = Path(__file__).resolve().parent
 
@@ -75,3 +76,22 @@ def resolve_scenario(text: str) -> Scenario:
     if not path.is_file():
         raise ScenarioError(f"scenario {text!r}: no such mission file")
     return Scenario(path.stem, path.resolve(), DEFAULT_WIND_TO_DEG)
+
+
+def check_mission_file(path: str | Path) -> None:
+    """Parse the mission file at ``path`` now, so that a bad file is a usage error before a
+    command writes anything.
+
+    Raises
+    ------
+    ScenarioError
+        One line naming the file: unreadable, malformed, or fewer than two waypoints.
+    """
+    from guidance.mission_files import load_mission
+
+    try:
+        mission = load_mission(path)
+    except (OSError, ValueError, KeyError) as exc:
+        raise ScenarioError(f"{path}: {str(exc).splitlines()[0]}") from None
+    if len(mission.waypoints) < 2:
+        raise ScenarioError(f"{path}: a mission needs at least 2 waypoints")

@@ -17,14 +17,13 @@ from __future__ import annotations
 
 import json
 import sys
-import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from campaigns.cli import RaisingParser, UsageError
+from campaigns.cli import RaisingParser, UsageError, output_folder
 from campaigns.sil.flight_log import atomic_write_text
 from campaigns.sil.loop_steps import KINDS, LOOPS, pooled, shares
 from campaigns.metrics import DEVIATION_BOUNDS
@@ -203,10 +202,7 @@ def main(argv: list[str] | None = None) -> int:
                 raise UsageError(f"--{name}-dt: {str(exc).split(': ', 1)[-1]}") from None
         if args.workers < 1:
             raise UsageError("--workers: expected an integer >= 1")
-        out = Path(args.out) if args.out else Path("results") / (
-            f"compare-{scenario.name}-{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}")
-        if out.exists() and not out.is_dir():
-            raise UsageError(f"--out {out}: exists and is not a folder")
+        out = output_folder(args.out, f"compare-{scenario.name}")
     except (UsageError, SettingsError, ScenarioError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2

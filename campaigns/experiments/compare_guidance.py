@@ -19,13 +19,11 @@ from __future__ import annotations
 
 import math
 import sys
-import time
-from pathlib import Path
 
-from campaigns.cli import RaisingParser, UsageError
+from campaigns.cli import RaisingParser, UsageError, output_folder
 from campaigns.experiments.guidance_comparison import (WIND_LEVELS_MPS, guidance_table,
                                                        run_comparison, tracks_figure)
-from campaigns.scenarios import MISSIONS, ScenarioError, resolve_scenario
+from campaigns.scenarios import MISSIONS, ScenarioError, check_mission_file, resolve_scenario
 from campaigns.settings import CampaignSettings, SettingsError
 from guidance.laws import GUIDANCE_LAWS
 
@@ -75,16 +73,8 @@ def main(argv: list[str] | None = None) -> int:
         base = CampaignSettings(scenario=scenario.name, mission_path=str(scenario.path),
                                 seed=args.seed, runs=args.runs,
                                 wind_to_deg=scenario.wind_to_deg, **extra)
-        from guidance.mission_files import load_mission
-
-        try:
-            load_mission(base.mission_path)
-        except (OSError, ValueError, KeyError) as exc:
-            raise UsageError(f"{base.mission_path}: {str(exc).splitlines()[0]}") from None
-        out = Path(args.out) if args.out else Path("results") / (
-            f"guidance-{scenario.name}-{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}")
-        if out.exists() and not out.is_dir():
-            raise UsageError(f"--out {out}: exists and is not a folder")
+        check_mission_file(base.mission_path)
+        out = output_folder(args.out, f"guidance-{scenario.name}")
     except (UsageError, SettingsError, ScenarioError) as exc:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2

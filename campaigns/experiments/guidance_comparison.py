@@ -337,17 +337,6 @@ def _around_switch(log, target: int, before_s: float = 5.0, after_s: float = 20.
     return (time_s >= t0 - before_s) & (time_s <= t0 + after_s)
 
 
-def _wind_label(ax, wind_to_deg: float, wind_mps: float) -> None:
-    """An arrow in the lower centre of ``ax`` pointing where the air goes, and the wind."""
-    dx, dy = math.sin(math.radians(wind_to_deg)), math.cos(math.radians(wind_to_deg))
-    x0, y0, length = 0.5, 0.1, 0.06
-    ax.annotate("", xy=(x0 + length * dx, y0 + length * dy),
-                xytext=(x0 - length * dx, y0 - length * dy), xycoords="axes fraction",
-                arrowprops=dict(arrowstyle="-|>", color="black", lw=2.0))
-    ax.text(x0 + 0.09, y0, f"wind {wind_mps:g} m/s\ntoward {wind_to_deg:.0f}°",
-            transform=ax.transAxes, fontsize=8, va="center")
-
-
 def tracks_figure(out_dir: str | Path, base: CampaignSettings, laws: tuple[str, ...],
                   winds_mps: tuple[float, ...], path: str | Path | None = None,
                   zoom_margin_m: float = 10.0) -> Path:
@@ -360,7 +349,7 @@ def tracks_figure(out_dir: str | Path, base: CampaignSettings, laws: tuple[str, 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from campaigns.figures import planned_path
+    from campaigns.figures import draw_wind_arrow, planned_path
     from campaigns.sil.loop import guidance_settings_for
 
     out_dir = Path(out_dir)
@@ -399,7 +388,8 @@ def tracks_figure(out_dir: str | Path, base: CampaignSettings, laws: tuple[str, 
                     frame_n += list(log["north_m"][part])
                     frame_e += list(log["east_m"][part])
                 drawn += 1
-        _wind_label(top, base.wind_to_deg, wind)
+        draw_wind_arrow(top, base.wind_to_deg,
+                        f"wind {wind:g} m/s\ntoward {base.wind_to_deg:.0f}°")
         top.set_title(f"{base.scenario}, wind {wind:g} m/s")
         # a square frame around the parts shown
         half = 0.5 * max(np.ptp(frame_n), np.ptp(frame_e)) + zoom_margin_m
