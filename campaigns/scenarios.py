@@ -92,6 +92,7 @@ def check_mission_file(path: str | Path) -> None:
     try:
         mission = load_mission(path)
     except (OSError, ValueError, KeyError) as exc:
-        raise ScenarioError(f"{path}: {str(exc).splitlines()[0]}") from None
+        line = str(exc).splitlines()[0]  # the loader's messages name the file already
+        raise ScenarioError(line if str(path) in line else f"{path}: {line}") from None
     if len(mission.waypoints) < 2:
         raise ScenarioError(f"{path}: a mission needs at least 2 waypoints")
