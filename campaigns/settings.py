@@ -52,8 +52,8 @@ from guidance.settings import GUIDANCE_PERIOD_S, GuidanceSettings
 from smpc_autopilot.settings import SMPCSettings
 
 __all__ = ["CONTROLLERS", "GUIDANCE_LAWS", "WIND_DRAWS", "CampaignSettings", "SettingsError",
-           "CampaignPlantSettings", "QPSettings", "TABLES", "load_campaign", "PLANT_DT_S",
-           "LOG_DT_S", "GUIDANCE_DT_S", "LOOPS", "TURBULENCE_MODELS"]
+           "CampaignPlantSettings", "QPSettings", "TABLES", "load_campaign",
+           "LOG_DT_S", "LOOPS", "TURBULENCE_MODELS"]
 
 #: Controllers the SIL loop can fly, and their own sampling period in s (the default
 #: ``controller_dt_s``): the SMPC of the paper runs at 0.1 s, the LQMPC needed 0.01 s.
@@ -66,9 +66,6 @@ WIND_DRAWS: tuple[str, ...] = ("symmetric", "fixed")
 
 #: Sampling period of the flight log, s (10 Hz).
 LOG_DT_S = 0.1
-#: The plant's integration step and the guidance period, s (one home each: aircraft.model,
-#: guidance.settings).
-GUIDANCE_DT_S = GUIDANCE_PERIOD_S
 
 #: The tables of ``campaign.toml``, in file order.
 TABLES: tuple[str, ...] = ("campaign", "plant", "guidance", "smpc", "qp")
@@ -79,7 +76,7 @@ TURBULENCE_MODELS: tuple[str, ...] = ("milspec", "tustin")
 #: ``[guidance]`` fields the campaign sets itself, and why.
 GUIDANCE_SET_PER_RUN: dict[str, str] = {
     "airspeed_mps": "set per run (13.5 m/s x the run's speed factor)",
-    "guidance_period_s": f"the SIL loop's guidance period, {GUIDANCE_DT_S} s",
+    "guidance_period_s": f"the SIL loop's guidance period, {GUIDANCE_PERIOD_S} s",
 }
 
 

@@ -66,7 +66,8 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
     from campaigns.sil import loop as sil
     from campaigns.experiments.compare_controllers import comparison_spec
     from campaigns.scenarios import resolve_scenario
-    from campaigns.settings import CONTROLLERS, PLANT_DT_S, CampaignSettings
+    from aircraft.model import PLANT_DT_S
+    from campaigns.settings import CONTROLLERS, CampaignSettings
 
     sc = resolve_scenario(scenario)
     settings = CampaignSettings(scenario=sc.name, mission_path=str(sc.path),

@@ -28,11 +28,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aircraft.model import NOMINAL_AIRSPEED_MPS
+from aircraft.model import NOMINAL_AIRSPEED_MPS, PLANT_DT_S
 from campaigns.sil.flight_log import COLUMNS, FlightLog
 from campaigns.sil.loop_steps import NO_AUTOPILOT, LoopStepCounts, kind_code
 from campaigns.montecarlo import RunSpec
-from campaigns.settings import GUIDANCE_DT_S, LOG_DT_S, PLANT_DT_S, CampaignSettings
+from campaigns.settings import LOG_DT_S, CampaignSettings
+from guidance.settings import GUIDANCE_PERIOD_S
 
 __all__ = ["Flight", "fly", "time_cap_s", "plant_settings_for",
            "guidance_settings_for", "make_autopilot", "prepare"]
@@ -258,7 +259,7 @@ def fly(settings: CampaignSettings, spec: RunSpec, observer=None, navigator=None
 
     cap = time_cap_s(settings, spec, mission)
     n_ctrl = round(settings.controller_dt_s / PLANT_DT_S)
-    n_guid = round(GUIDANCE_DT_S / PLANT_DT_S)
+    n_guid = round(GUIDANCE_PERIOD_S / PLANT_DT_S)
     n_log = round(LOG_DT_S / PLANT_DT_S)
     n_steps = int(round(cap / PLANT_DT_S))
     # every event (autopilot, guidance, log) falls on a multiple of the block, so the plant
