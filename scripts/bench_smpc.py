@@ -15,7 +15,7 @@ import numpy as np
 from smpc_autopilot.autopilot import AttitudeReference, SMPCAutopilot
 from smpc_autopilot.design import design_smpc, loop_limits
 from smpc_autopilot.lqmpc import LQMPCAutopilot
-from smpc_autopilot.qp import LoopQP
+from smpc_autopilot.qp import UNCONSTRAINED_OPTIMAL, LoopQP
 from smpc_autopilot.reduction import nonredundant_lower_bound
 from smpc_autopilot.sampling import draw_samples
 from smpc_autopilot.settings import SMPCSettings
@@ -33,30 +33,36 @@ def _stats(t: np.ndarray) -> dict:
 
 
 def _replay(loop, dx_seq: np.ndarray) -> dict:
-    """Same QP sequence through piqp and DAQP (fresh solvers, set up once each)."""
+    """Same QP sequence through piqp and DAQP (fresh solvers, set up once each), as the
+    autopilot solves it (the unconstrained optimum checked first: ``piqp``, ``daqp``) and
+    through the solver alone (``piqp_solver_only``, ``daqp_solver_only``)."""
     out = {}
     sols = {}
     for backend in ("piqp", "daqp"):
-        qp = LoopQP(loop, backend)
-        qp.solve(dx_seq[0])                     # setup outside the timed sequence
-        times, cpu, iters, fails, vs = [], [], [], 0, []
-        for dx in dx_seq:
-            c0 = time.thread_time()
-            s = qp.solve(dx)
-            cpu.append(time.thread_time() - c0)   # not inflated by other processes
-            times.append(s.solve_time_s)
-            iters.append(s.iterations)
-            fails += int(not s.ok)
-            vs.append(s.v if s.ok else np.full(qp.nv, np.nan))
-        cs = _stats(np.array(cpu))
-        out[backend] = {**_stats(np.array(times)), "iterations_median": float(np.median(iters)),
+        for check in (True, False):
+            key = backend if check else f"{backend}_solver_only"
+            qp = LoopQP(loop, backend, unconstrained_check=check)
+            qp.solve(dx_seq[0])                     # setup outside the timed sequence
+            times, cpu, iters, fails, vs, free = [], [], [], 0, [], 0
+            for dx in dx_seq:
+                c0 = time.thread_time()
+                s = qp.solve(dx)
+                cpu.append(time.thread_time() - c0)   # not inflated by other processes
+                times.append(s.solve_time_s)
+                iters.append(s.iterations)
+                fails += int(not s.ok)
+                free += int(s.status == UNCONSTRAINED_OPTIMAL)
+                vs.append(s.v if s.ok else np.full(qp.nv, np.nan))
+            cs = _stats(np.array(cpu))
+            out[key] = {**_stats(np.array(times)), "iterations_median": float(np.median(iters)),
                         "not_solved": fails, "thread_cpu_median_ms": cs["median_ms"],
-                        "thread_cpu_p99_ms": cs["p99_ms"]}
-        sols[backend] = np.array(vs)
+                        "thread_cpu_p99_ms": cs["p99_ms"],
+                        "unconstrained_optimal_share": free / len(dx_seq)}
+            sols[key] = np.array(vs)
     d = np.abs(sols["piqp"] - sols["daqp"])
     out["max_abs_v_difference"] = float(np.nanmax(d)) if np.any(np.isfinite(d)) else None
     # the applied input v_0 at the default tolerance against a tight (1e-11) piqp solve
-    tight = LoopQP(loop, "piqp")
+    tight = LoopQP(loop, "piqp", unconstrained_check=False)
     tight.backend.solver.settings.eps_abs = 1e-11
     tight.backend.solver.settings.eps_rel = 1e-12
     v_tight = np.array([s.v if s.ok else np.full(tight.nv, np.nan)
@@ -64,8 +70,10 @@ def _replay(loop, dx_seq: np.ndarray) -> dict:
     d0 = np.abs(sols["piqp"][:, :loop.m] - v_tight[:, :loop.m])
     out["max_abs_v0_difference_to_tight"] = (float(np.nanmax(d0)) if np.any(np.isfinite(d0))
                                              else None)
-    out["ratio_piqp_over_daqp_median"] = out["piqp"]["median_ms"] / out["daqp"]["median_ms"]
-    out["ratio_piqp_over_daqp_p99"] = out["piqp"]["p99_ms"] / out["daqp"]["p99_ms"]
+    for suffix in ("", "_solver_only"):
+        p, q = out[f"piqp{suffix}"], out[f"daqp{suffix}"]
+        out[f"ratio_piqp_over_daqp_median{suffix}"] = p["median_ms"] / q["median_ms"]
+        out[f"ratio_piqp_over_daqp_p99{suffix}"] = p["p99_ms"] / q["p99_ms"]
     return out
 
 
@@ -291,7 +299,15 @@ def format_benchmarks(r: dict) -> str:
                      f"p99 {on['daqp']['p99_ms']:.3f} ms | ratio piqp/DAQP "
                      f"{on['ratio_piqp_over_daqp_median']:.2f} (median) "
                      f"{on['ratio_piqp_over_daqp_p99']:.2f} (p99) | max |dv| {on['max_abs_v_difference']}"
-                     f" | max |dv_0| to a 1e-11 solve {on['max_abs_v0_difference_to_tight']}")
+                     f" | max |dv_0| to a 1e-11 solve {on['max_abs_v0_difference_to_tight']}"
+                     f" | unconstrained optimum feasible on "
+                     f"{on['piqp']['unconstrained_optimal_share']:.1%} of steps")
+        lines.append(f"    solver alone (no unconstrained check): piqp median "
+                     f"{on['piqp_solver_only']['median_ms']:.3f} ms p99 "
+                     f"{on['piqp_solver_only']['p99_ms']:.3f} ms | DAQP median "
+                     f"{on['daqp_solver_only']['median_ms']:.3f} ms p99 "
+                     f"{on['daqp_solver_only']['p99_ms']:.3f} ms | ratio "
+                     f"{on['ratio_piqp_over_daqp_median_solver_only']:.2f} (median)")
         lines.append(f"    thread CPU time (immune to other processes): piqp median "
                      f"{on['piqp']['thread_cpu_median_ms']:.3f} p99 {on['piqp']['thread_cpu_p99_ms']:.3f} ms"
                      f" | DAQP median {on['daqp']['thread_cpu_median_ms']:.3f} p99 "

@@ -12,6 +12,17 @@ solve the same problem). Only c and the right-hand side change from step to step
 backend is set up once and then updated. DAQP (active set) is warm-started from its previous
 working set; piqp (interior point) has no primal warm start and reuses its setup.
 
+Before a backend is called, the step checks the unconstrained optimum (exact, no
+approximation): with t = |v| (optimal for a given v, since G_t >= 0) the lifted QP is
+
+    min_v  0.5 v' H_eff v + c_v' v   s.t.  G_v v + G_t |v| <= rhs,  v_lo <= v <= v_hi,
+
+with H_eff = H_vv + H_tt (both blocks' regularisation), a strictly convex problem over a
+convex set. Its unconstrained minimiser v* = -H_eff^-1 c_v = M dx is therefore the QP's
+solution whenever it satisfies every row and bound, and then no solver runs (status
+``UNCONSTRAINED_OPTIMAL``, 0 iterations). In closed loop most steps are of this kind
+(``scripts/benchmark.py --only smpc`` reports the share); the solver serves the others.
+
 :class:`SoftLoopQP` is the safety net: the same rows with an l1 slack per relaxed row,
 
     min  0.5 y' H y + c' y + mu 1' sigma + 0.5 eps sigma' sigma
@@ -31,7 +42,7 @@ from typing import Callable, Protocol
 import numpy as np
 
 __all__ = ["QPSolution", "QPData", "QPBackend", "LoopQP", "SoftLoopQP", "make_backend",
-           "register_backend", "BACKENDS", "estimate_multiplier_bound"]
+           "register_backend", "BACKENDS", "estimate_multiplier_bound", "UNCONSTRAINED_OPTIMAL"]
 
 #: piqp's absolute tolerance (relative: a tenth of it). Chosen from the actuators'
 #: resolution: a 1 us step of a 1000 us servo or ESC pulse is 1e-3 of the range, and at 1e-8
@@ -73,11 +84,19 @@ class QPSolution:
     solve_time_s: float
 
 
+#: The status text of a step served by the unconstrained optimum (module docstring).
+UNCONSTRAINED_OPTIMAL = "UNCONSTRAINED_OPTIMAL"
+
+
 class LoopQP:
     """QP data of one loop (from a :class:`~smpc_autopilot.design.LoopDesign`-like object with
-    ``S, G_v, G_t, G_x, G_ax, h, v_lo, v_hi``) plus a backend."""
+    ``S, G_v, G_t, G_x, G_ax, h, v_lo, v_hi``) plus a backend.
 
-    def __init__(self, design, backend: str = "piqp"):
+    ``unconstrained_check`` (default True) returns the unconstrained optimum without calling
+    the backend when it is feasible (module docstring); it applies only where it is exact
+    (no constant linear cost, G_t >= 0)."""
+
+    def __init__(self, design, backend: str = "piqp", unconstrained_check: bool = True):
         n = design.G_x.shape[1]
         S = np.asarray(design.S, float)
         self.n = n
@@ -124,6 +143,18 @@ class LoopQP:
         self._c_const = None if c_const is None else np.asarray(c_const, float) / self.scale
         self.backend_name = backend
         self.backend = make_backend(backend, self)
+        #: the last solve's multipliers of the rows of G (None: not known)
+        self.multipliers = None
+        self._free = None
+        if unconstrained_check and self._c_const is None and bool(np.all(G_t >= 0.0)):
+            H_eff = self.H[:self.nv, :self.nv].copy()
+            if self.with_t:
+                H_eff[:self.nt, :self.nt] += self.H[self.nv:, self.nv:]
+            # v* = M dx
+            self._free = (-np.linalg.solve(H_eff, self._Sxv2),
+                          np.ascontiguousarray(self.G[:self.m_design, :self.nv]),
+                          np.ascontiguousarray(G_t[:self.m_design]) if self.with_t else None,
+                          lo, hi)
 
     def linear_term(self, dx: np.ndarray) -> np.ndarray:
         c = self._c
@@ -140,14 +171,35 @@ class LoopQP:
             r = r - self._Gu @ du_trim  # input limits about a scheduled trim
         return np.concatenate([r, self._extra]) if self._extra.size else r
 
+    def _unconstrained(self, dx: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
+        """The unconstrained optimum ``v* = M dx`` if it meets every row and bound, else None."""
+        if self._free is None:
+            return None
+        M, G_v, G_t, lo, hi = self._free
+        v = M @ dx
+        if np.any(v < lo) or np.any(v > hi):
+            return None
+        lhs = G_v @ v
+        if G_t is not None:
+            lhs += G_t @ np.abs(v[:self.nt])
+        if np.any(lhs > rhs[:self.m_design]):
+            return None
+        return np.concatenate([v, np.abs(v[:self.nt])]) if self.with_t else v
+
     def solve(self, dx: np.ndarray, du_trim: np.ndarray | None = None) -> QPSolution:
         """Build c(dx), h(dx) and solve; the time covers build + update + solve.
 
         ``du_trim`` is the scheduled trim input minus the design trim (None: none)."""
         t0 = time.perf_counter()
-        c = self.linear_term(dx)
         h = self.rhs(dx, du_trim)
-        x, status, ok, it = self.backend.solve(c, h)
+        x = self._unconstrained(dx, h)
+        if x is not None:
+            status, ok, it = UNCONSTRAINED_OPTIMAL, True, 0
+            self.multipliers = np.zeros(self.G.shape[0])
+        else:
+            c = self.linear_term(dx)
+            x, status, ok, it = self.backend.solve(c, h)
+            self.multipliers = getattr(self.backend, "multipliers", None)
         dt = time.perf_counter() - t0
         v = x[:self.nv].copy() if x is not None else np.zeros(self.nv)
         return QPSolution(v=v, status=status, ok=ok, iterations=it, solve_time_s=dt)
@@ -290,7 +342,7 @@ def estimate_multiplier_bound(design, draws: int = 64, box_fraction: float = 0.3
     for _ in range(draws):
         dx = rng.uniform(-1.0, 1.0, box.size) * box_fraction * box
         sol = qp.solve(dx)
-        mult = qp.backend.multipliers
+        mult = qp.multipliers
         if sol.ok and mult is not None:
             largest = max(largest, float(np.max(mult[:qp.m_design], initial=0.0)))
     return largest if largest > 0 else 1.0

@@ -3,7 +3,7 @@ import pytest
 
 from smpc_autopilot.autopilot import (AttitudeReference, LoopController, SMPCAutopilot,
                                       nominal_model)
-from smpc_autopilot.qp import LoopQP
+from smpc_autopilot.qp import UNCONSTRAINED_OPTIMAL, LoopQP
 
 
 def test_step_at_trim_returns_trim_and_records(small_design):
@@ -13,7 +13,9 @@ def test_step_at_trim_returns_trim_and_records(small_design):
     assert np.isclose(out.command.throttle, L.u_trim[0], atol=1e-6)
     assert np.isclose(out.command.elevator, L.u_trim[1], atol=1e-6)
     assert np.isclose(out.command.aileron, T.u_trim[0], atol=1e-6)
-    assert not out.longitudinal.fallback and out.longitudinal.iterations > 0
+    # at trim no constraint is active: the unconstrained optimum (v = 0) serves, no solver runs
+    assert not out.longitudinal.fallback and out.longitudinal.iterations == 0
+    assert out.longitudinal.status == UNCONSTRAINED_OPTIMAL
     assert out.longitudinal.solve_time_s > 0 and ap.period_s == 0.1
     assert out.longitudinal.kappa == 1.0
     assert ap.loop_steps == {"longitudinal": {"hard": 1, "soft": 0, "feedback": 0},

@@ -1,14 +1,14 @@
 import numpy as np
 import pytest
 
-from smpc_autopilot.qp import LoopQP
+from smpc_autopilot.qp import UNCONSTRAINED_OPTIMAL, LoopQP
 
 
 @pytest.mark.parametrize("loop_name", ["longitudinal", "lateral"])
 def test_piqp_equals_daqp_on_random_feasible_states(small_design, loop_name, rng):
     loop = getattr(small_design, loop_name)
-    a, b = LoopQP(loop, "piqp"), LoopQP(loop, "daqp")
-    tight = LoopQP(loop, "piqp")
+    a, b = (LoopQP(loop, name, unconstrained_check=False) for name in ("piqp", "daqp"))
+    tight = LoopQP(loop, "piqp", unconstrained_check=False)
     tight.backend.solver.settings.eps_abs = 1e-11
     tight.backend.solver.settings.eps_rel = 1e-12
     solved = 0
@@ -29,8 +29,41 @@ def test_piqp_equals_daqp_on_random_feasible_states(small_design, loop_name, rng
 def test_qp_optimum_is_the_cost_minimizer_when_unconstrained(small_design):
     # at dx = 0 the unconstrained minimizer v = 0 is feasible, hence optimal
     loop = small_design.longitudinal
-    sol = LoopQP(loop, "piqp").solve(np.zeros(loop.n))
+    sol = LoopQP(loop, "piqp", unconstrained_check=False).solve(np.zeros(loop.n))
     assert sol.ok and np.max(np.abs(sol.v)) < 1e-7
+    checked = LoopQP(loop, "piqp").solve(np.zeros(loop.n))
+    assert checked.status == UNCONSTRAINED_OPTIMAL and np.all(checked.v == 0.0)
+
+
+def _lifted_cost(qp, dx, v):
+    y = np.concatenate([v, np.abs(v[:qp.nt])]) if qp.with_t else v
+    return 0.5 * y @ qp.H @ y + qp.linear_term(dx) @ y
+
+
+@pytest.mark.parametrize("loop_name", ["longitudinal", "lateral"])
+def test_unconstrained_check_returns_the_solvers_optimum(small_design, loop_name, rng):
+    """Where the unconstrained minimiser is feasible it is the QP's optimum: feasible, cost
+    no higher than a 1e-11 piqp solve's; elsewhere the solver runs. Both branches occur."""
+    loop = getattr(small_design, loop_name)
+    checked = LoopQP(loop, "piqp")
+    tight = LoopQP(loop, "piqp", unconstrained_check=False)
+    tight.backend.solver.settings.eps_abs = 1e-11
+    tight.backend.solver.settings.eps_rel = 1e-12
+    kinds = set()
+    for scale in np.linspace(0.02, 0.6, 40):
+        dx = rng.uniform(-1, 1, loop.n) * loop.state_box * scale
+        sc, st = checked.solve(dx), tight.solve(dx)
+        assert sc.ok == st.ok
+        if not sc.ok:
+            continue
+        free = sc.status == UNCONSTRAINED_OPTIMAL
+        kinds.add(free)
+        if free:
+            assert sc.iterations == 0
+            assert np.all(loop.G_v @ sc.v + loop.G_t @ np.abs(sc.v) <= loop.rhs(dx))
+            assert _lifted_cost(checked, dx, sc.v) <= _lifted_cost(tight, dx, st.v) + 1e-12
+            assert np.max(np.abs(sc.v[:loop.m] - st.v[:loop.m])) < 1e-4
+    assert kinds == {True, False}
 
 
 def test_infeasible_is_reported(small_design):
@@ -86,7 +119,7 @@ def test_a_registered_backend_serves_the_loop_qp(small_design):
     qp_module.register_backend("zero-double", ZeroBackend)
     try:
         loop = small_design.lateral
-        sol = LoopQP(loop, "zero-double").solve(np.zeros(loop.n))
+        sol = LoopQP(loop, "zero-double", unconstrained_check=False).solve(np.zeros(loop.n))
         assert sol.ok and np.all(sol.v == 0) and len(calls) == 1
         assert "zero-double" in qp_module.BACKENDS
     finally:
