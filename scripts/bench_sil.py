@@ -23,6 +23,8 @@ import tempfile
 import time
 from dataclasses import replace
 
+import numpy as np
+
 __all__ = ["run_benchmarks", "bare_jsbsim_seconds"]
 
 
@@ -85,6 +87,7 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
     sim = float(log["time_s"][-1])
     steps = int(round(sim / PLANT_DT_S))
     compute = float(log["compute_s"].sum())
+    per_step = log["compute_s"][log["compute_s"] > 0.0]   # rows where the autopilot stepped
 
     plant = Plant(sil.plant_settings_for(settings, spec, sil.mission_for(settings.mission_path)))
     bare = bare_jsbsim_seconds(plant, steps)
@@ -98,6 +101,10 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
         "real_time_factor": sim / sil_wall,
         "autopilot_s": compute,
         "autopilot_share_of_wall": compute / sil_wall,
+        # one autopilot step (both loops, as flown: observer, governor, QPs, fallbacks)
+        "autopilot_step_median_ms": float(np.median(per_step) * 1e3),
+        "autopilot_step_p99_ms": float(np.percentile(per_step, 99) * 1e3),
+        "autopilot_step_max_ms": float(np.max(per_step) * 1e3),
         # plant + battery + guidance + heading loop + log: the loop without its QPs
         "loop_without_autopilot_s": sil_wall - compute,
         "loop_without_autopilot_over_bare": (sil_wall - compute) / bare,

@@ -248,7 +248,7 @@ class LoopController:
         t_total = [0.0]
 
         def feedforward(r):
-            return np.clip(u_s + loop.K @ (r - x_s), self._uff_lo, self._uff_hi)
+            return np.minimum(np.maximum(u_s + loop.K @ (r - x_s), self._uff_lo), self._uff_hi)
 
         def at(kappa):
             r = x + kappa * (r_wanted - x)
@@ -274,7 +274,7 @@ class LoopController:
 
     # ------------------------------------------------------------------ internals
     def _hard(self, dx, u_t):
-        if not bool(np.all(np.abs(dx) <= self.loop.dx_domain)):
+        if not (np.abs(dx) <= self.loop.dx_domain).all():
             return None
         return self.qp.solve(dx, u_t - self.loop.u_trim)
 
@@ -300,13 +300,12 @@ class LoopController:
                 self.counts["feedback"] += 1
             self.fallback_count += 1
         du = loop.K @ dx + v0
-        u = np.clip(u_t + du, loop.u_min, loop.u_max)
+        u = np.minimum(np.maximum(u_t + du, loop.u_min), loop.u_max)
         rec = LoopStepRecord(status=status, iterations=int(iters), solve_time_s=float(t_total),
                              fallback=bool(kind), fallback_kind=kind,
-                             du=tuple(float(v) for v in u - u_t),
-                             dx=tuple(float(v) for v in (dx if dx_equilibrium is None
-                                                         else dx_equilibrium)),
-                             kappa=float(kappa), dx_qp=tuple(float(v) for v in dx))
+                             du=tuple((u - u_t).tolist()),
+                             dx=tuple((dx if dx_equilibrium is None else dx_equilibrium).tolist()),
+                             kappa=float(kappa), dx_qp=tuple(dx.tolist()))
         return u, rec
 
 

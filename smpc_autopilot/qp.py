@@ -130,6 +130,11 @@ class LoopQP:
         self._has_abs = bool(np.any(self._Gax != 0.0))
         g_u = getattr(design, "G_u", None)
         self._Gu = None if g_u is None else np.asarray(g_u, float)
+        # rhs = h - R [dx; |dx|; du_trim], the parts the design has
+        self._R = np.ascontiguousarray(np.hstack(
+            [self._Gx] + ([self._Gax] if self._has_abs else [])
+            + ([self._Gu] if self._Gu is not None else [])))
+        self._du_zero = None if self._Gu is None else np.zeros(self._Gu.shape[1])
         self._extra = np.zeros(self.G.shape[0] - self.m_design)
         lo = np.asarray(design.v_lo, float)
         hi = np.asarray(design.v_hi, float)
@@ -150,11 +155,14 @@ class LoopQP:
             H_eff = self.H[:self.nv, :self.nv].copy()
             if self.with_t:
                 H_eff[:self.nt, :self.nt] += self.H[self.nv:, self.nv:]
-            # v* = M dx
-            self._free = (-np.linalg.solve(H_eff, self._Sxv2),
-                          np.ascontiguousarray(self.G[:self.m_design, :self.nv]),
-                          np.ascontiguousarray(G_t[:self.m_design]) if self.with_t else None,
-                          lo, hi)
+            I = np.eye(self.nv)
+            # v* = M dx; the rows and both bounds as one check  C [v; |v|] <= [rhs; hi; -lo]
+            C = np.zeros((self.m_design + 2 * self.nv, ny))
+            C[:self.m_design] = self.G[:self.m_design]
+            C[self.m_design:self.m_design + self.nv, :self.nv] = I
+            C[self.m_design + self.nv:, :self.nv] = -I
+            self._free = (-np.linalg.solve(H_eff, self._Sxv2), np.ascontiguousarray(C),
+                          np.concatenate([hi, -lo]))
 
     def linear_term(self, dx: np.ndarray) -> np.ndarray:
         c = self._c
@@ -164,27 +172,26 @@ class LoopQP:
         return c
 
     def rhs(self, dx: np.ndarray, du_trim: np.ndarray | None = None) -> np.ndarray:
-        r = self._h - self._Gx @ dx
+        """``h - G_x dx - G_ax |dx| - G_u du_trim`` (then zeros for the |v| <= t rows)."""
+        parts = [dx]
         if self._has_abs:
-            r = r - self._Gax @ np.abs(dx)
-        if du_trim is not None and self._Gu is not None:
-            r = r - self._Gu @ du_trim  # input limits about a scheduled trim
-        return np.concatenate([r, self._extra]) if self._extra.size else r
+            parts.append(np.abs(dx))
+        if self._Gu is not None:
+            # input limits about a scheduled trim
+            parts.append(self._du_zero if du_trim is None else du_trim)
+        r = self._h - self._R @ (np.concatenate(parts) if len(parts) > 1 else dx)
+        return np.concatenate((r, self._extra)) if self._extra.size else r
 
     def _unconstrained(self, dx: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
         """The unconstrained optimum ``v* = M dx`` if it meets every row and bound, else None."""
         if self._free is None:
             return None
-        M, G_v, G_t, lo, hi = self._free
+        M, C, bounds = self._free
         v = M @ dx
-        if np.any(v < lo) or np.any(v > hi):
-            return None
-        lhs = G_v @ v
-        if G_t is not None:
-            lhs += G_t @ np.abs(v[:self.nt])
-        if np.any(lhs > rhs[:self.m_design]):
-            return None
-        return np.concatenate([v, np.abs(v[:self.nt])]) if self.with_t else v
+        y = np.concatenate((v, np.abs(v[:self.nt]))) if self.with_t else v
+        if (C @ y <= np.concatenate((rhs[:self.m_design], bounds))).all():
+            return y
+        return None
 
     def solve(self, dx: np.ndarray, du_trim: np.ndarray | None = None) -> QPSolution:
         """Build c(dx), h(dx) and solve; the time covers build + update + solve.
