@@ -47,15 +47,19 @@ def _parser() -> OneLineParser:
     p.add_argument("--tolerance", type=float, default=1e-4)
     p.add_argument("--max-iterations", type=int, default=None)
     p.add_argument("--soft-iterations", type=int, default=None)
+    p.add_argument("--no-warm-start", action="store_true",
+                   help="start the hard QP from no active row, not the previous step's")
     p.add_argument("--json", action="store_true")
     return p
 
 
-def record_flight(mission: str = "paddy", sim_time_s: float = 60.0, seed: int = 7
-                  ):
+def record_flight(mission: str = "paddy", sim_time_s: float = 60.0, seed: int = 7,
+                  smpc=None):
     """Fly ``mission`` (a scenario name or a mission file) for ``sim_time_s`` with the first
-    run of a campaign seeded ``seed`` and record every SMPC loop step: the states, references
-    and reference inputs of :class:`smpc_autopilot.embedded.FlightSteps`."""
+    run of a campaign seeded ``seed``, the SMPC designed from ``smpc`` (an
+    :class:`~smpc_autopilot.settings.SMPCSettings`; None: the defaults), and record every
+    SMPC loop step: the states, references and reference inputs of
+    :class:`smpc_autopilot.embedded.FlightSteps`."""
     from campaigns.montecarlo import draw_runs
     from campaigns.scenarios import resolve_scenario
     from campaigns.settings import CampaignSettings
@@ -63,8 +67,9 @@ def record_flight(mission: str = "paddy", sim_time_s: float = 60.0, seed: int = 
     from smpc_autopilot import embedded as emb
 
     plan = resolve_scenario(mission).path
+    extra = {} if smpc is None else {"smpc": smpc}
     settings = CampaignSettings(scenario=mission, mission_path=str(plan), runs=1, seed=seed,
-                                max_sim_time_s=float(sim_time_s))
+                                max_sim_time_s=float(sim_time_s), **extra)
     spec = draw_runs(settings)[0]
     rows = {name: {"x": [], "r": [], "u_trim": [], "kind": []} for name in emb.LOOP_NAMES}
 
@@ -99,11 +104,11 @@ def check(args) -> dict:
                 else SMPCSettings())
     kw = {k: v for k, v in (("max_iterations", args.max_iterations),
                             ("soft_iterations", args.soft_iterations)) if v is not None}
-    cs = CodegenSettings(**kw)
+    cs = CodegenSettings(**kw, warm_start=not args.no_warm_start)
     design = design_smpc(settings)
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="mh850_c_"))
     manifest = generate(design, out, cs)
-    steps = record_flight(args.mission, args.sim_time_s, args.seed)
+    steps = record_flight(args.mission, args.sim_time_s, args.seed, settings)
     py = emb.python_steps(design, steps)
     host = emb.host_steps(emb.HostStep(emb.build_host(out)), steps)
     loops = {}

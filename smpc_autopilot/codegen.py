@@ -87,12 +87,16 @@ class CodegenSettings:
     dependence_tol : float
         A violated row whose squared projection on the active rows' null space is below
         this depends on them.
+    warm_start : bool
+        When the unconstrained optimum is infeasible, start from the previous step's active
+        set (True) or from no active row (False).
     """
 
     max_iterations: int = 100
     soft_iterations: int = 200
     feasibility_tol: float = 1e-7
     dependence_tol: float = 1e-9
+    warm_start: bool = True
 
     def __post_init__(self) -> None:
         for name in ("max_iterations", "soft_iterations"):
@@ -129,6 +133,7 @@ class LoopCData:
     H: np.ndarray          # the reformulated Hessian H~
     beta: float
     Y0: np.ndarray         # the unconstrained optimum y0 = -H~^-1 c(dx) = Y0 dx
+    V_free: np.ndarray     # the v-problem's unconstrained optimum v* = V_free dx (t* = |v*|)
     h: np.ndarray
     Gx: np.ndarray
     Gax: np.ndarray
@@ -195,7 +200,9 @@ def loop_data(loop, penalty: float) -> LoopCData:
         name=loop.name, nx=n, nu=m, ny=ny, nv=nv, nd=nd, K=np.asarray(loop.K, float),
         u_trim=np.asarray(loop.u_trim, float), u_min=np.asarray(loop.u_min, float),
         u_max=np.asarray(loop.u_max, float), dx_domain=np.asarray(loop.dx_domain, float),
-        H=H, beta=beta, Y0=-Hinv @ c_of_dx, h=qp._h * sd, Gx=qp._Gx * sd[:, None],
+        H=H, beta=beta, Y0=-Hinv @ c_of_dx,
+        V_free=-np.linalg.solve(qp.H[:nv, :nv] + (qp.H[nv:, nv:] if nt else 0.0), qp._Sxv2),
+        h=qp._h * sd, Gx=qp._Gx * sd[:, None],
         Gax=qp._Gax * sd[:, None], Gu=Gu * sd[:, None], b_const=b_const * scale[nd:], A=A,
         Hinv=Hinv, mu=mu, e_quad=eq, step=step, penalty=float(penalty))
 
@@ -277,15 +284,16 @@ typedef struct {{
 }} mh850_status;
 
 typedef struct {{
-  uint8_t nx, nu, ny;
+  uint8_t nx, nu, ny, nv;
   uint16_t nr, nd;
   const MH850_FLASH float *K, *u_trim, *u_min, *u_max, *dx_domain;
-  const MH850_FLASH float *Y0, *h, *Gx, *Gax, *Gu, *b_const;
+  const MH850_FLASH float *Y0, *Vfree, *h, *Gx, *Gax, *Gu, *b_const;
   const MH850_FLASH uint16_t *rowptr;
   const MH850_FLASH uint8_t *col;
   const MH850_FLASH float *val, *Hinv, *mu, *e_quad;
   float step, feas_tol, dep_tol;
   uint16_t max_iterations, soft_iterations;
+  uint8_t warm_start;
 }} mh850_loop;
 
 typedef struct {{
@@ -467,12 +475,32 @@ static void warm_start(const mh850_loop *L, mh850_memory *mem, uint16_t *iters) 
   primal(L);
 }
 
+/* 1 when y meets every row (stops at the first violated one) */
+static uint8_t feasible(const mh850_loop *L, const float *y) {
+  for (uint16_t i = 0; i < L->nr; i++)
+    if (row_dot(L, i, y) - row_b(L, i) > L->feas_tol) return 0;
+  return 1;
+}
+
 /* the hard QP; returns MH850_SOLVED, MH850_INFEASIBLE or MH850_ITERATION_LIMIT */
 static uint8_t hard_qp(const mh850_loop *L, mh850_memory *mem, uint16_t *iters) {
   const uint8_t ny = L->ny;
   for (uint16_t i = 0; i < (NRMAX + 7) / 8; i++) ws_flag[i] = 0;
   *iters = 0;
-  warm_start(L, mem, iters);
+  ws_q = 0;
+  /* the unconstrained optimum first, v* = V dx with t* = |v*| (exact: the v-problem is
+     strictly convex), as in the Python step: most steps end here */
+  const uint8_t nv = L->nv;
+  for (uint8_t i = 0; i < nv; i++) {
+    const MH850_FLASH float *row = L->Vfree + (uint16_t)i * L->nx;
+    float s = 0.0f;
+    for (uint8_t k = 0; k < L->nx; k++) s += row[k] * ws_dx[k];
+    ws_y[i] = s;
+  }
+  for (uint8_t i = nv; i < ny; i++) ws_y[i] = ws_y[i - nv] < 0.0f ? -ws_y[i - nv] : ws_y[i - nv];
+  if (feasible(L, ws_y)) return MH850_SOLVED;
+  if (L->warm_start) warm_start(L, mem, iters);
+  else for (uint8_t i = 0; i < ny; i++) ws_y[i] = ws_y0[i];
   for (;;) {
     uint16_t p = 0xFFFF;       /* the most violated row */
     float sp = L->feas_tol;
@@ -633,7 +661,8 @@ int mh850_loop_step(const mh850_loop *L, mh850_memory *mem, const float *x, cons
 def _loop_c(d: LoopCData, cs: CodegenSettings, tag: str) -> str:
     rowptr, cols, vals = _csr(d.A)
     arrays = [("K", d.K), ("u_trim", d.u_trim), ("u_min", d.u_min), ("u_max", d.u_max),
-              ("dx_domain", d.dx_domain), ("Y0", d.Y0), ("h", d.h), ("Gx", d.Gx),
+              ("dx_domain", d.dx_domain), ("Y0", d.Y0), ("Vfree", d.V_free), ("h", d.h),
+              ("Gx", d.Gx),
               ("Gax", d.Gax), ("Gu", d.Gu), ("b_const", d.b_const), ("val", vals),
               ("Hinv", d.Hinv), ("mu", d.mu), ("e_quad", d.e_quad)]
     out = [f"/* {d.name}: {d.nx} states, {d.nu} inputs, {d.ny} decisions, {d.nr} rows "
@@ -649,10 +678,11 @@ def _loop_c(d: LoopCData, cs: CodegenSettings, tag: str) -> str:
     fields = ", ".join(f".{name} = {tag}_{name}" for name, _ in arrays)
     out.append(
         f"const mh850_loop mh850_{d.name} = {{ .nx = {d.nx}, .nu = {d.nu}, .ny = {d.ny}, "
+        f".nv = {d.nv}, "
         f".nr = {d.nr}, .nd = {d.nd}, {fields}, .rowptr = {tag}_rowptr, .col = {tag}_col, "
         f".step = {d.step:.9g}f, .feas_tol = {cs.feasibility_tol:.9g}f, "
         f".dep_tol = {cs.dependence_tol:.9g}f, .max_iterations = {cs.max_iterations}, "
-        f".soft_iterations = {cs.soft_iterations} }};")
+        f".soft_iterations = {cs.soft_iterations}, .warm_start = {int(cs.warm_start)} }};")
     out.append(f"static mh850_memory {tag}_memory = {{ {tag}_active, 0 }};")
     args = "const float x[{n}], const float r[{n}], const float u_trim[{m}], float u[{m}]"
     out.append(f"int mh850_{d.name}_step({args.format(n=d.nx, m=d.nu)}, mh850_status *status) "

@@ -13,7 +13,7 @@ from smpc_autopilot import embedded as emb
 from smpc_autopilot.autopilot import LoopController, nominal_model
 from smpc_autopilot.codegen import (DATA_NAME, HEADER_NAME, SOURCE_NAME, CodegenSettings,
                                     generate, loop_data, reference_v)
-from smpc_autopilot.qp import LoopQP
+from smpc_autopilot.qp import UNCONSTRAINED_OPTIMAL, LoopQP
 
 ROOT = Path(__file__).resolve().parents[2]
 needs_cc = pytest.mark.skipif(shutil.which("cc") is None, reason="no host C compiler (cc)")
@@ -113,6 +113,26 @@ def test_host_c_step_matches_the_python_step(small_design, generated):
         assert np.all(c[name]["u"] >= loop.u_min - 1e-6) and np.all(c[name]["u"] <= loop.u_max + 1e-6)
         assert np.any(c[name]["active"][hard] > 0)  # constraints were active on some steps
         assert c[name]["iterations"].max() <= CodegenSettings().max_iterations
+
+
+@needs_cc
+def test_c_ends_at_the_unconstrained_optimum_where_python_does(small_design, generated):
+    """The C step checks v* = V dx (t* = |v*|) before any iteration, as LoopQP does: the
+    steps it serves with no iteration and no active row are the Python step's
+    UNCONSTRAINED_OPTIMAL steps, and both kinds of step occur."""
+    out, _ = generated
+    host = emb.HostStep(emb.build_host(out))
+    steps = closed_loop_steps(small_design)
+    c = emb.host_steps(host, steps)
+    for loop in (small_design.longitudinal, small_design.lateral):
+        L = steps.loops[loop.name]
+        ctl = LoopController(loop)
+        python_free = np.array([ctl.regulate(x, r, u)[1].status == UNCONSTRAINED_OPTIMAL
+                                for x, r, u in zip(L["x"], L["r"], L["u_trim"])])
+        r = c[loop.name]
+        c_free = (r["kind"] == 0) & (r["iterations"] == 0) & (r["active"] == 0)
+        np.testing.assert_array_equal(c_free, python_free)
+        assert 0 < python_free.sum() < len(python_free)
 
 
 @needs_cc
