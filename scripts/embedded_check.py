@@ -109,7 +109,7 @@ def check(args) -> dict:
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="mh850_c_"))
     manifest = generate(design, out, cs)
     steps = record_flight(args.mission, args.sim_time_s, args.seed, settings)
-    py = emb.python_steps(design, steps)
+    py = emb.python_steps(design, steps, soft_fallback=cs.soft_iterations > 0)
     host = emb.host_steps(emb.HostStep(emb.build_host(out)), steps)
     loops = {}
     worst_diff = 0.0

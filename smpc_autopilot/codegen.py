@@ -81,7 +81,8 @@ class CodegenSettings:
     max_iterations : int
         Cap on the hard QP's active-set iterations (additions + drops) per step.
     soft_iterations : int
-        Fixed iterations of the soft QP's dual gradient method.
+        Fixed iterations of the soft QP's dual gradient method; 0: no soft QP, a step the
+        hard QP does not serve gets ``sat(u_trim + K dx)`` (a bounded worst case).
     feasibility_tol : float
         A scaled row (``||L^-1 a_i|| = 1``) is violated above this.
     dependence_tol : float
@@ -99,10 +100,10 @@ class CodegenSettings:
     warm_start: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("max_iterations", "soft_iterations"):
+        for name, low in (("max_iterations", 1), ("soft_iterations", 0)):
             val = getattr(self, name)
-            if isinstance(val, bool) or not isinstance(val, int) or not (1 <= val <= 65535):
-                raise ValueError(f"{name}: expected an integer in 1..65535, got {val!r}")
+            if isinstance(val, bool) or not isinstance(val, int) or not (low <= val <= 65535):
+                raise ValueError(f"{name}: expected an integer in {low}..65535, got {val!r}")
         for name in ("feasibility_tol", "dependence_tol"):
             val = getattr(self, name)
             if not (0.0 < float(val) < 1.0):
@@ -628,7 +629,8 @@ int mh850_loop_step(const mh850_loop *L, mh850_memory *mem, const float *x, cons
     status = hard_qp(L, mem, &st->iterations);
     st->active = ws_q;
     mem->nactive = 0;
-    if (status == MH850_SOLVED) {
+    /* a capped solve's active set (dual feasible) is still the next step's best start */
+    if (status == MH850_SOLVED || status == MH850_ITERATION_LIMIT) {
       mem->nactive = ws_q;
       for (uint8_t j = 0; j < ws_q; j++) mem->active[j] = ws_act[j];
     }
@@ -637,8 +639,8 @@ int mh850_loop_step(const mh850_loop *L, mh850_memory *mem, const float *x, cons
   kind = MH850_KIND_HARD;
   if (status != MH850_SOLVED) {
     st->soft_iterations = L->soft_iterations;
-    kind = soft_qp(L, L->soft_iterations) == MH850_SOFT_SOLVED ? MH850_KIND_SOFT
-                                                               : MH850_KIND_FEEDBACK;
+    kind = L->soft_iterations > 0 && soft_qp(L, L->soft_iterations) == MH850_SOFT_SOLVED
+               ? MH850_KIND_SOFT : MH850_KIND_FEEDBACK;
   }
   if (kind != MH850_KIND_FEEDBACK)   /* a non-finite solution never reaches the actuators */
     for (uint8_t j = 0; j < nu; j++)

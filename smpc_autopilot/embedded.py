@@ -59,14 +59,15 @@ class FlightSteps:
         return len(self.loops["longitudinal"]["x"])
 
 
-def python_steps(design, steps: FlightSteps) -> dict:
+def python_steps(design, steps: FlightSteps, soft_fallback: bool = True) -> dict:
     """The Python paper step (``LoopController.regulate``, piqp) on every recorded step:
-    per loop ``u`` (steps x m) and ``kind``."""
+    per loop ``u`` (steps x m) and ``kind``; ``soft_fallback=False`` for a C step generated
+    without its soft QP (``CodegenSettings.soft_iterations = 0``)."""
     from .autopilot import LoopController
 
     out = {}
     for loop in (design.longitudinal, design.lateral):
-        ctl = LoopController(loop)
+        ctl = LoopController(loop, soft_fallback=soft_fallback)
         rec = steps.loops[loop.name]
         us, kinds = [], []
         for x, r, ut in zip(rec["x"], rec["r"], rec["u_trim"]):

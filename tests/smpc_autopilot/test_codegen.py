@@ -150,6 +150,30 @@ def test_outside_the_domain_the_soft_qp_serves_with_saturated_commands(small_des
     assert np.all(u >= loop.u_min - 1e-7) and np.all(u <= loop.u_max + 1e-7)
 
 
+@needs_cc
+def test_without_its_soft_qp_a_capped_c_step_falls_back_to_feedback(small_design, tmp_path):
+    """soft_iterations = 0 (a bounded worst case): outside the domain, and where the hard
+    QP reaches its iteration cap, the C step applies sat(u_trim + K dx) with no soft
+    iteration, as LoopController(soft_fallback=False) does outside the domain."""
+    generate(small_design, tmp_path, CodegenSettings(max_iterations=1, soft_iterations=0))
+    host = emb.HostStep(emb.build_host(tmp_path))
+    loop = small_design.lateral
+    x = np.array(loop.x_trim, float)
+    x[0] += 1.05 * loop.dx_domain[0]
+    u, st = host.step("lateral", x, loop.x_trim, loop.u_trim)
+    u_py, rec = LoopController(loop, soft_fallback=False).regulate(x, loop.x_trim, loop.u_trim)
+    assert st["kind"] == 2 and st["soft_iterations"] == 0 and rec.fallback_kind == "linear_feedback"
+    assert np.max(np.abs(u - u_py)) < 1e-5
+    c = emb.host_steps(host, closed_loop_steps(small_design))
+    for name in ("longitudinal", "lateral"):
+        r = c[name]
+        assert r["iterations"].max() <= 1
+        capped = r["kind"] == 2
+        assert capped.any() and (r["kind"] != 1).all()   # capped steps fed back, none soft
+    with pytest.raises(ValueError, match="soft_iterations"):
+        CodegenSettings(soft_iterations=-1)
+
+
 @needs_avr
 def test_avr_size_and_simavr_cycles(small_design, generated):
     """The step links for atxmega256a3u within its flash and SRAM; in simavr (atmega1284p)
