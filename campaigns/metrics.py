@@ -25,7 +25,12 @@
   (:func:`planned_turn_rad`: the absolute bearing changes at its interior waypoints, a
   reversal across a lane narrower than two turn radii as the bulb it needs; NaN when not
   given). The 1 s average takes out the turbulence's fast heading jitter, not the slow
-  wander of a long mission in gusts.
+  wander of a long mission in gusts. It is split in two:
+  ``straight_heading_wander_turns``, the part of ``sum |diff(psi_1s)|`` between 1 s windows
+  flown wholly on straight legs (there the planned heading is constant, so all of it is
+  wander: gusts and cross-track corrections, growing with the time on straights), and
+  ``extra_heading_turns_in_turns``, the rest beyond the plan (the turns' overshoot,
+  loops and the approach).
 """
 
 from __future__ import annotations
@@ -39,7 +44,8 @@ from aircraft.linear_models import (LATERAL_STATES, LONGITUDINAL_STATES, TABLE_I
 from campaigns.sil.flight_log import COLUMNS, FlightLog
 
 __all__ = ["DEVIATION_BOUNDS", "REFERENCE_BOUNDS", "STRAIGHT_PHASE", "RunMetrics",
-           "compute_metrics", "planned_turn_rad", "extra_heading_turns"]
+           "compute_metrics", "planned_turn_rad", "extra_heading_turns",
+           "straight_heading_wander_turns"]
 
 def _deviation_column(state: str) -> str:
     """The log's deviation column of a state: ``d`` + its state column (``du_mps``)."""
@@ -102,6 +108,8 @@ class RunMetrics:
         ``{"longitudinal", "lateral"}``: share of rows with kappa < 1.
     extra_heading_turns : float
         Heading change beyond the planned turns, full turns (module docstring).
+    straight_heading_wander_turns, extra_heading_turns_in_turns : float
+        Its two parts: on straight legs, and the rest (module docstring).
     """
 
     sim_time_s: float
@@ -124,6 +132,8 @@ class RunMetrics:
     step_p99_ms: float = float("nan")
     governed_share: dict | None = None
     extra_heading_turns: float = float("nan")
+    straight_heading_wander_turns: float = float("nan")
+    extra_heading_turns_in_turns: float = float("nan")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -166,6 +176,21 @@ def extra_heading_turns(psi_rad: np.ndarray, planned_rad: float, samples_per_s: 
     return float((np.sum(np.abs(np.diff(mean_1s))) - planned_rad) / (2.0 * np.pi))
 
 
+def straight_heading_wander_turns(psi_rad: np.ndarray, phase: np.ndarray,
+                                  samples_per_s: int = 10) -> float:
+    """``sum |diff(psi_1s)|`` between consecutive 1 s windows whose samples are all on a
+    straight leg, in full turns (module docstring); NaN for less than 2 s of log."""
+    psi = np.unwrap(np.asarray(psi_rad, float))
+    k = len(psi) // samples_per_s
+    if k < 2:
+        return float("nan")
+    mean_1s = psi[:k * samples_per_s].reshape(k, samples_per_s).mean(axis=1)
+    on_straight = np.all(np.asarray(phase)[:k * samples_per_s].reshape(k, samples_per_s)
+                         == STRAIGHT_PHASE, axis=1)
+    both = on_straight[1:] & on_straight[:-1]
+    return float(np.sum(np.abs(np.diff(mean_1s))[both]) / (2.0 * np.pi))
+
+
 def compute_metrics(log: FlightLog, planned_turn: float = float("nan")) -> RunMetrics:
     """Metrics of a flight log (see the module docstring for each definition);
     ``planned_turn`` is the mission's :func:`planned_turn_rad`."""
@@ -194,6 +219,8 @@ def compute_metrics(log: FlightLog, planned_turn: float = float("nan")) -> RunMe
     if {"loop_long_kappa", "loop_lat_kappa"} <= columns:
         governed = {"longitudinal": float(np.mean(log["loop_long_kappa"] < 1.0)),
                     "lateral": float(np.mean(log["loop_lat_kappa"] < 1.0))}
+    extra = extra_heading_turns(log["psi_rad"], planned_turn)
+    wander = straight_heading_wander_turns(log["psi_rad"], log["phase"])
     return RunMetrics(
         sim_time_s=float(log["time_s"][-1]),
         samples=len(log),
@@ -214,5 +241,7 @@ def compute_metrics(log: FlightLog, planned_turn: float = float("nan")) -> RunMe
         step_median_ms=float(np.median(per_step)) if per_step.size else float("nan"),
         step_p99_ms=float(np.percentile(per_step, 99)) if per_step.size else float("nan"),
         governed_share=governed,
-        extra_heading_turns=extra_heading_turns(log["psi_rad"], planned_turn),
+        extra_heading_turns=extra,
+        straight_heading_wander_turns=wander,
+        extra_heading_turns_in_turns=extra - wander,
     )

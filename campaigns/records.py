@@ -122,7 +122,8 @@ _STATS_FIELDS = ("sim_time_s", "wall_time_s", "real_time_factor", "compute_per_s
                  "battery_used_pct", "battery_left_pct", "cte_rms_m", "cte_max_m",
                  "qp_median_ms", "qp_p99_ms", "fallbacks", "waypoints_reached",
                  "altitude_error_rms_m", "step_median_ms", "step_p99_ms",
-                 "extra_heading_turns")
+                 "extra_heading_turns", "straight_heading_wander_turns",
+                 "extra_heading_turns_in_turns")
 
 
 def _stats(values: list) -> dict:

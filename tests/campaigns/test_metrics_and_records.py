@@ -159,6 +159,30 @@ def test_planned_turn_and_extra_heading_turns_closed_form():
     assert math.isnan(extra_heading_turns(psi, float("nan")))
 
 
+def test_straight_leg_wander_is_split_from_the_turns():
+    """A quarter turn flown exactly, then a straight leg whose heading swings +-2 deg with a
+    20 s period: the wander is the straight leg's total variation of the 1 s means, the
+    turns' part of the extra is ~0, and the two parts add up to the extra."""
+    import math
+
+    from campaigns.metrics import (STRAIGHT_PHASE, extra_heading_turns,
+                                   straight_heading_wander_turns)
+
+    t = np.arange(0.0, 200.0, 0.1)
+    turn = t < 20.0
+    psi = np.where(turn, 0.5 * math.pi * t / 20.0,
+                   0.5 * math.pi + math.radians(2.0) * np.sin(2 * math.pi * (t - 20.0) / 20.0))
+    phase = np.where(turn, 1, STRAIGHT_PHASE)
+    wander = straight_heading_wander_turns(psi, phase)
+    expected = 9 * 4 * math.radians(2.0) / (2 * math.pi)   # 9 periods, 4 x 2 deg each
+    assert abs(wander - expected) < 0.1 * expected
+    extra = extra_heading_turns(psi, 0.5 * math.pi)
+    assert abs((extra - wander)) < 0.01
+    # the same leg flown straight: no wander
+    flat = np.where(turn, psi, 0.5 * math.pi)
+    assert straight_heading_wander_turns(flat, phase) < 1e-12
+
+
 def test_a_reversal_across_a_lane_narrower_than_two_radii_is_planned_as_its_bulb():
     import math
 
