@@ -45,11 +45,11 @@ __all__ = ["QPSolution", "QPData", "QPBackend", "LoopQP", "SoftLoopQP", "make_ba
            "register_backend", "BACKENDS", "estimate_multiplier_bound", "UNCONSTRAINED_OPTIMAL"]
 
 #: piqp's absolute tolerance (relative: a tenth of it). Chosen from the actuators'
-#: resolution: a 1 us step of a 1000 us servo or ESC pulse is 1e-3 of the range, and at 1e-8
-#: the first-step input differs from a 1e-11 solve by at most 1e-4 (throttle) and 3e-6
-#: (elevator, aileron) over a flight's QP sequence (``scripts/benchmark.py --only smpc``
-#: reports it as ``max_abs_v0_difference_to_tight``). Looser tolerances save no iterations.
-PIQP_EPS_ABS = 1e-8
+#: resolution: a 1 us step of a 1000 us servo or ESC pulse is 1e-3 of the range, and at 1e-9
+#: the split QP's first-step input differs from a 1e-11 solve of the lifted one by at most
+#: 7e-5 over the constrained QPs of a slow urban flight (2e-4 at 1e-8)
+#: (``scripts/benchmark.py --only smpc`` reports it as ``max_abs_v0_difference_to_tight``).
+PIQP_EPS_ABS = 1e-9
 
 
 @dataclass(frozen=True)
@@ -221,6 +221,15 @@ class QPBackend(Protocol):
 
 
 class _PiqpBackend:
+    """piqp's dense interior-point solver, set up once, updated with c and h per solve.
+
+    The lifted design QP goes in split: with ``y = T z``, ``v = p - n``, ``t = p + n``
+    (T invertible), ``|v| <= t`` is exactly ``p >= 0, n >= 0``, so its 2 nv rows become
+    bounds; the bounds ``v_lo <= v <= v_hi`` become ``p <= max(v_hi, 0)``,
+    ``n <= max(-v_lo, 0)`` (the optimum has ``p n = 0``, as t = |v| there). The same
+    optimum with 220 instead of 280 rows (longitudinal) costs 20-35 % less per solve.
+    Otherwise (no |v| terms, or bounds that do not straddle 0) the QP goes in as it is."""
+
     def __init__(self, qp: LoopQP):
         import piqp
 
@@ -231,7 +240,9 @@ class _PiqpBackend:
         s.compute_timings = False
         s.eps_abs = PIQP_EPS_ABS
         s.eps_rel = PIQP_EPS_ABS * 0.1
-        s.max_iter = 100
+        # solved QPs take 11-20 iterations, infeasibility is detected in at most 33 (urban
+        # flights); beyond 50 a solve only costs time before it is reported unsolved
+        s.max_iter = 50
         s.num_threads = 1        # one core: the SIL loop and its neighbours share the machine
         # only c and h change between solves: the Ruiz scaling of H and G computed at setup
         # stays valid, and recomputing it per update cost 5-20 % of a solve
@@ -239,14 +250,31 @@ class _PiqpBackend:
         self.qp = qp
         self._first = True
         self.multipliers = None
+        nv, m = qp.nv, qp.m_design
+        lo, hi = qp.y_lo[:nv], qp.y_hi[:nv]
+        self.split = (qp.with_t and qp.nt == nv and bool(np.all(lo <= 0.0))
+                      and bool(np.all(hi >= 0.0)) and bool(np.all(qp.G[:m, nv:] >= 0.0)))
+        if self.split:
+            I = np.eye(nv)
+            self._T = np.block([[I, -I], [I, I]])
+            self._H = self._T.T @ qp.H @ self._T
+            self._G = qp.G[:m] @ self._T
+            self._lo = np.zeros(2 * nv)
+            self._hi = np.concatenate([np.maximum(hi, 0.0), np.maximum(-lo, 0.0)])
+        else:
+            self._T = None
+            self._H, self._G, self._lo, self._hi = qp.H, qp.G, qp.y_lo, qp.y_hi
+        self._rows = m if self.split else qp.G.shape[0]
 
     def solve(self, c, h):
-        qp = self.qp
+        if self._T is not None:
+            c = self._T.T @ c
+        h = h[:self._rows]
         if self._first:
             # one-sided G y <= h goes in as h_u (h_l left unset)
-            self.solver.setup(np.asfortranarray(qp.H), c.copy(), None, None,
-                              np.asfortranarray(qp.G), None, h.copy(), qp.y_lo.copy(),
-                              qp.y_hi.copy())
+            self.solver.setup(np.asfortranarray(self._H), c.copy(), None, None,
+                              np.asfortranarray(self._G), None, h.copy(), self._lo.copy(),
+                              self._hi.copy())
             self._first = False
         else:
             self.solver.update(c=c, h_u=h)
@@ -254,7 +282,12 @@ class _PiqpBackend:
         ok = status == self._piqp.PIQP_SOLVED
         res = self.solver.result
         self.multipliers = np.array(res.z_u) if ok else None
-        return (np.array(res.x) if ok else None), str(status).split(".")[-1], ok, int(res.info.iter)
+        x = None
+        if ok:
+            x = np.array(res.x)
+            if self._T is not None:
+                x = self._T @ x
+        return x, str(status).split(".")[-1], ok, int(res.info.iter)
 
 
 class _DaqpBackend:
