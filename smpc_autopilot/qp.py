@@ -10,7 +10,9 @@ which is  min_v z' S z  up to the constant dx' S_xx dx (s scales the cost to ord
 rho = 1e-9 keeps H positive definite for DAQP and is used by both backends so that they
 solve the same problem). Only c and the right-hand side change from step to step: each
 backend is set up once and then updated. DAQP (active set) is warm-started from its previous
-working set; piqp (interior point) has no primal warm start and reuses its setup.
+working set; piqp (interior point) has no primal warm start, reuses its setup and gets the
+QP split exactly into v = p - n, t = p + n, so that the |v| <= t rows are bounds
+(:class:`_PiqpBackend`).
 
 Before a backend is called, the step checks the unconstrained optimum (exact, no
 approximation): with t = |v| (optimal for a given v, since G_t >= 0) the lifted QP is
