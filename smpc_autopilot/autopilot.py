@@ -369,7 +369,13 @@ def step_both(autopilot, schedule, x_long, x_lat, reference: AttitudeReference
     if schedule is None:
         x_op, u_op = L.x_trim, L.u_trim
     else:
-        x_op, u_op = schedule.at(reference.u_ref_mps)
+        # a mission holds u_ref for minutes: the last lookup is kept (read, never written)
+        cached = getattr(autopilot, "_operating_point", None)
+        if cached is not None and cached[0] is schedule and cached[1] == reference.u_ref_mps:
+            x_op, u_op = cached[2]
+        else:
+            x_op, u_op = schedule.at(reference.u_ref_mps)
+            autopilot._operating_point = (schedule, reference.u_ref_mps, (x_op, u_op))
     phi = float(x_lat[T.states.index("phi")])
     d_turn = coordinated_turn_disturbance(L.states, phi, float(x_long[L.states.index("u")]),
                                           L.dt_s)

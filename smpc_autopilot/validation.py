@@ -27,7 +27,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.stats import beta as beta_dist
+from scipy.special import betaincinv
 
 from .autopilot import LoopController
 from .uncertainty import hat_weights
@@ -40,8 +40,8 @@ __all__ = ["ClosedLoopResult", "simulate_loop", "clopper_pearson", "clopper_pear
 def clopper_pearson(k: int, n: int, confidence: float = 0.99) -> tuple[float, float]:
     """Two-sided exact binomial confidence interval of k successes in n trials."""
     a = 1.0 - confidence
-    lo = 0.0 if k == 0 else float(beta_dist.ppf(a / 2, k, n - k + 1))
-    hi = 1.0 if k == n else float(beta_dist.ppf(1 - a / 2, k + 1, n - k))
+    lo = 0.0 if k == 0 else float(betaincinv(k, n - k + 1, a / 2))
+    hi = 1.0 if k == n else float(betaincinv(k + 1, n - k, 1 - a / 2))
     return lo, hi
 
 
@@ -66,7 +66,7 @@ def clopper_pearson_upper(k: int, n: int, confidence: float = 0.99) -> float:
         raise ValueError(f"clopper_pearson_upper: confidence must be in (0, 1), got {confidence}")
     if k == n:
         return 1.0
-    return float(beta_dist.ppf(confidence, k + 1, n - k))
+    return float(betaincinv(k + 1, n - k, confidence))
 
 
 def grid_points_per_axis(loop) -> int:
