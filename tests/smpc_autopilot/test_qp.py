@@ -73,6 +73,21 @@ def test_infeasible_is_reported(small_design):
         assert not sol.ok and sol.status
 
 
+def test_a_kept_farkas_certificate_answers_later_infeasible_qps(small_design):
+    """After an infeasible solve piqp's multipliers certify infeasibility; a nearby
+    infeasible QP is then answered by the certificate alone (0 iterations), DAQP agreeing,
+    and a feasible QP is still solved."""
+    loop = small_design.lateral
+    qp = LoopQP(loop, "piqp", unconstrained_check=False)
+    oracle = LoopQP(loop, "daqp", unconstrained_check=False)
+    first = qp.solve(loop.state_box * 2.5)
+    assert not first.ok and first.status == "PIQP_PRIMAL_INFEASIBLE"
+    second = qp.solve(loop.state_box * 2.6)
+    assert second.status == "PRIMAL_INFEASIBLE_CERTIFIED" and second.iterations == 0
+    assert not oracle.solve(loop.state_box * 2.6).ok
+    assert qp.solve(np.zeros(loop.n)).ok
+
+
 def test_unknown_backend():
     with pytest.raises(ValueError, match="unknown QP backend"):
         from smpc_autopilot.qp import make_backend
