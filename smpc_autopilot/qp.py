@@ -229,7 +229,8 @@ class _PiqpBackend:
     (T invertible), ``|v| <= t`` is exactly ``p >= 0, n >= 0``, so its 2 nv rows become
     bounds; the bounds ``v_lo <= v <= v_hi`` become ``p <= max(v_hi, 0)``,
     ``n <= max(-v_lo, 0)`` (the optimum has ``p n = 0``, as t = |v| there). The same
-    optimum with 220 instead of 280 rows (longitudinal) costs 20-35 % less per solve.
+    optimum with 220 instead of 280 rows (longitudinal): 19 % less per iteration, 5-12 % less
+    per solve (a slow urban run's solved QPs, at eps 1e-9 against the lifted QP at 1e-8).
     Otherwise (no |v| terms, or bounds that do not straddle 0) the QP goes in as it is.
 
     An infeasible solve leaves a Farkas certificate (piqp's row multipliers y >= 0 at the
