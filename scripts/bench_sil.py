@@ -87,7 +87,10 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
     sim = float(log["time_s"][-1])
     steps = int(round(sim / PLANT_DT_S))
     compute = float(log["compute_s"].sum())
-    per_step = log["compute_s"][log["compute_s"] > 0.0]   # rows where the autopilot stepped
+    stepped = log["qp_solves"] > 0         # rows where the autopilot stepped, and how often
+    per_step = log["compute_s"][stepped] / log["qp_solves"][stepped]
+    if per_step.size == 0:
+        per_step = np.array([np.nan])
 
     plant = Plant(sil.plant_settings_for(settings, spec, sil.mission_for(settings.mission_path)))
     bare = bare_jsbsim_seconds(plant, steps)

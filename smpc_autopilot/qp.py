@@ -150,7 +150,8 @@ class LoopQP:
         self._c_const = None if c_const is None else np.asarray(c_const, float) / self.scale
         self.backend_name = backend
         self.backend = make_backend(backend, self)
-        #: the last solve's multipliers of the rows of G (None: not known)
+        #: the last solve's multipliers of the design rows first (then, except for piqp's
+        #: split QP, of the |v| <= t rows); None: not known
         self.multipliers = None
         self._free = None
         if unconstrained_check and self._c_const is None and bool(np.all(G_t >= 0.0)):
@@ -278,15 +279,20 @@ class _PiqpBackend:
         self._rows = m if self.split else qp.G.shape[0]
         self._certificate = None
 
-    def _certified_infeasible(self, h) -> bool:
-        y = self._certificate
+    def _certified_infeasible(self, h, y=None) -> bool:
+        """Whether ``y`` (default: the kept certificate) proves ``{G z <= h, bounds}``
+        empty: ``y' h + max(w, 0)' z_hi - max(-w, 0)' z_lo < 0`` with ``w = -G' y``, by a
+        margin above the rounding of every term (w's included)."""
+        y = self._certificate if y is None else y
         if y is None:
             return False
         w = -(self._G.T @ y)
         terms = np.concatenate([y * h, np.maximum(w, 0.0) * self._hi,
                                 -np.maximum(-w, 0.0) * self._lo])
         value = float(np.sum(terms))
-        return value < -1e-9 * max(1.0, float(np.sum(np.abs(terms))))
+        z_max = np.maximum(np.abs(self._lo), np.abs(self._hi))
+        scale = float(np.sum(np.abs(terms))) + float((np.abs(self._G).T @ y) @ z_max)
+        return value < -1e-9 * max(1.0, scale)
 
     def solve(self, c, h):
         h = h[:self._rows]
@@ -308,9 +314,9 @@ class _PiqpBackend:
         res = self.solver.result
         self.multipliers = np.array(res.z_u) if ok else None
         if status == self._piqp.PIQP_PRIMAL_INFEASIBLE:
-            self._certificate = np.maximum(np.array(res.z_u), 0.0)
-            if not self._certified_infeasible(h):
-                self._certificate = None      # not a certificate after all: keep none
+            y = np.maximum(np.array(res.z_u), 0.0)
+            if self._certified_infeasible(h, y):   # else keep the one held before
+                self._certificate = y
         x = None
         if ok:
             x = np.array(res.x)

@@ -61,6 +61,7 @@ def test_unconstrained_check_returns_the_solvers_optimum(small_design, loop_name
         if free:
             assert sc.iterations == 0
             assert np.all(loop.G_v @ sc.v + loop.G_t @ np.abs(sc.v) <= loop.rhs(dx))
+            assert np.all(sc.v >= loop.v_lo) and np.all(sc.v <= loop.v_hi)
             assert _lifted_cost(checked, dx, sc.v) <= _lifted_cost(tight, dx, st.v) + 1e-12
             assert np.max(np.abs(sc.v[:loop.m] - st.v[:loop.m])) < 1e-4
     assert kinds == {True, False}
@@ -86,6 +87,22 @@ def test_a_kept_farkas_certificate_answers_later_infeasible_qps(small_design):
     assert second.status == "PRIMAL_INFEASIBLE_CERTIFIED" and second.iterations == 0
     assert not oracle.solve(loop.state_box * 2.6).ok
     assert qp.solve(np.zeros(loop.n)).ok
+
+
+@pytest.mark.parametrize("loop_name", ["longitudinal", "lateral"])
+def test_the_certificate_never_calls_a_feasible_qp_infeasible(small_design, loop_name, rng):
+    """Over deviations from well inside to far outside the box, every QP the kept
+    certificate answers is infeasible for DAQP too, and every verdict is DAQP's."""
+    loop = getattr(small_design, loop_name)
+    qp = LoopQP(loop, "piqp", unconstrained_check=False)
+    oracle = LoopQP(loop, "daqp", unconstrained_check=False)
+    certified = 0
+    for scale in np.linspace(0.3, 3.0, 120):
+        dx = rng.uniform(-1, 1, loop.n) * loop.state_box * scale
+        sol, ref = qp.solve(dx), oracle.solve(dx)
+        assert sol.ok == ref.ok
+        certified += sol.status == "PRIMAL_INFEASIBLE_CERTIFIED"
+    assert certified > 0
 
 
 def test_unknown_backend():
