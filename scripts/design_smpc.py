@@ -75,6 +75,10 @@ def main(argv=None) -> int:
         "interpolation_error": design.info.get("interpolation_error"),
         "linearization_time_s": design.info.get("linearization_time_s"),
     }
+    from smpc_autopilot.invariant import terminal_rpi_obstruction
+    for name in ("longitudinal", "lateral"):
+        # why recursive feasibility cannot be certified with this K, W and box (if it can't)
+        record[name]["terminal_rpi"] = terminal_rpi_obstruction(getattr(design, name))
     for name in ("longitudinal", "lateral"):
         if not record[name]["feasible_at_trim"]:
             sys.stderr.write(f"design_smpc: warning: {name} QP is infeasible at trim (the sampled "

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linprog
 
-__all__ = ["InvariantSet", "maximal_rpi"]
+__all__ = ["InvariantSet", "maximal_rpi", "minimal_rpi_extent", "terminal_rpi_obstruction"]
 
 
 @dataclass(frozen=True)
@@ -148,3 +148,46 @@ def maximal_rpi(Acl_grid: np.ndarray, H: np.ndarray, h: np.ndarray, noise: np.nd
         if len(newest) == 0:
             return InvariantSet(Hs @ np.linalg.inv(S), hs, True, step, False)
     return InvariantSet(Hs @ np.linalg.inv(S), hs, False, max_steps, False)
+
+
+def minimal_rpi_extent(Acl: np.ndarray, noise: np.ndarray, tol: float = 1e-12,
+                       max_terms: int = 100_000) -> np.ndarray:
+    r"""Half-widths of the minimal RPI set of ``x+ = Acl x + w``, ``|w| <= d``, per state:
+
+    .. math::
+
+        r_i = \sum_{k \ge 0} |e_i' A_{cl}^k|\, d,
+
+    the support function of ``F = W + A W + A^2 W + ...`` (Kolmanovsky & Gilbert, 1998) in
+    the direction of each state. Every RPI set of the system contains F, so a box
+    ``|x_i| <= b_i`` with ``b_i < r_i`` holds none. ``inf`` where the series does not
+    converge (``rho(Acl) >= 1``)."""
+    Acl = np.asarray(Acl, float)
+    d = np.asarray(noise, float)
+    if np.max(np.abs(np.linalg.eigvals(Acl))) >= 1.0:
+        return np.full(len(d), np.inf)
+    r = np.zeros(len(d))
+    P = np.eye(len(d))
+    for _ in range(max_terms):
+        term = np.abs(P) @ d
+        r += term
+        if np.max(term) <= tol * max(1.0, float(np.max(r))):
+            break
+        P = Acl @ P
+    return r
+
+
+def terminal_rpi_obstruction(loop) -> dict:
+    """Why no terminal set robustly invariant under the loop's K fits its state box: per
+    state, the largest minimal-RPI half-width over the grid models (each model held fixed:
+    a set invariant under switching is invariant for each model, so it contains each
+    model's minimal RPI set) over the box half-width. A ratio above 1 proves that no such
+    set exists inside the box; ``possible`` says whether every ratio is at most 1."""
+    K = np.asarray(loop.K, float)
+    noise = np.asarray(loop.info["noise_halfwidth_used"], float)
+    box = np.asarray(loop.state_box, float)
+    extent = np.max([minimal_rpi_extent(a + b @ K, noise)
+                     for a, b in zip(loop.A_grid, loop.B_grid)], axis=0)
+    ratio = extent / box
+    return {"minimal_rpi_over_box": dict(zip(loop.states, (float(v) for v in ratio))),
+            "possible": bool(np.all(ratio <= 1.0))}

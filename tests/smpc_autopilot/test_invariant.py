@@ -33,3 +33,36 @@ def test_maximal_rpi_of_a_switched_rotation_is_invariant(rng):
             for a in A:
                 for w in ([d[0], d[1]], [-d[0], d[1]], [d[0], -d[1]], [-d[0], -d[1]]):
                     assert O.contains(a @ x + np.array(w), tol=1e-6)
+
+
+def test_minimal_rpi_extent_of_a_scalar_and_a_rotation():
+    from smpc_autopilot.invariant import minimal_rpi_extent
+
+    # x+ = 0.5 x + w, |w| <= 0.1: F = [-0.2, 0.2]
+    assert np.isclose(minimal_rpi_extent(np.array([[0.5]]), np.array([0.1]))[0], 0.2)
+    assert np.isinf(minimal_rpi_extent(np.array([[1.0]]), np.array([0.1]))[0])
+    # the extent bounds every reachable |x| (a sampled worst-case sequence stays inside)
+    A = 0.9 * np.array([[np.cos(0.4), -np.sin(0.4)], [np.sin(0.4), np.cos(0.4)]])
+    d = np.array([0.05, 0.02])
+    r = minimal_rpi_extent(A, d)
+    x = np.zeros(2)
+    for k in range(400):
+        x = A @ x + d * np.sign(np.sin(0.7 * k + np.arange(2)))
+        assert np.all(np.abs(x) <= r + 1e-12)
+
+
+def test_no_terminal_set_fits_a_box_smaller_than_the_minimal_rpi_set():
+    from types import SimpleNamespace
+
+    from smpc_autopilot.invariant import maximal_rpi, terminal_rpi_obstruction
+
+    A = np.array([[[0.8]], [[0.6]]])
+    B = np.array([[[1.0]], [[1.0]]])
+    loop = SimpleNamespace(K=np.array([[0.0]]), A_grid=A, B_grid=B, states=("x",),
+                           state_box=np.array([0.4]), info={"noise_halfwidth_used": [0.1]})
+    out = terminal_rpi_obstruction(loop)        # 0.1 / (1 - 0.8) = 0.5 > 0.4
+    assert not out["possible"] and np.isclose(out["minimal_rpi_over_box"]["x"], 1.25)
+    O = maximal_rpi(A, *X1, np.array([0.1]), np.array([1.0]))   # box 1: it fits
+    assert O.converged and not O.empty
+    loop.state_box = np.array([1.0])
+    assert terminal_rpi_obstruction(loop)["possible"]
