@@ -165,14 +165,19 @@ def planned_turn_rad(north_m, east_m, turn_radius_m: float = 0.0) -> float:
     return total
 
 
+def _heading_means_1s(psi_rad: np.ndarray, samples_per_s: int) -> np.ndarray:
+    """The unwrapped heading averaged over consecutive 1 s windows (whole windows only)."""
+    psi = np.unwrap(np.asarray(psi_rad, float))
+    k = len(psi) // samples_per_s
+    return psi[:k * samples_per_s].reshape(k, samples_per_s).mean(axis=1)
+
+
 def extra_heading_turns(psi_rad: np.ndarray, planned_rad: float, samples_per_s: int = 10
                         ) -> float:
     """Heading change flown beyond ``planned_rad``, in full turns (module docstring)."""
-    psi = np.unwrap(np.asarray(psi_rad, float))
-    k = len(psi) // samples_per_s
-    if k < 2 or not np.isfinite(planned_rad):
+    mean_1s = _heading_means_1s(psi_rad, samples_per_s)
+    if len(mean_1s) < 2 or not np.isfinite(planned_rad):
         return float("nan")
-    mean_1s = psi[:k * samples_per_s].reshape(k, samples_per_s).mean(axis=1)
     return float((np.sum(np.abs(np.diff(mean_1s))) - planned_rad) / (2.0 * np.pi))
 
 
@@ -180,11 +185,10 @@ def straight_heading_wander_turns(psi_rad: np.ndarray, phase: np.ndarray,
                                   samples_per_s: int = 10) -> float:
     """``sum |diff(psi_1s)|`` between consecutive 1 s windows whose samples are all on a
     straight leg, in full turns (module docstring); NaN for less than 2 s of log."""
-    psi = np.unwrap(np.asarray(psi_rad, float))
-    k = len(psi) // samples_per_s
+    mean_1s = _heading_means_1s(psi_rad, samples_per_s)
+    k = len(mean_1s)
     if k < 2:
         return float("nan")
-    mean_1s = psi[:k * samples_per_s].reshape(k, samples_per_s).mean(axis=1)
     on_straight = np.all(np.asarray(phase)[:k * samples_per_s].reshape(k, samples_per_s)
                          == STRAIGHT_PHASE, axis=1)
     both = on_straight[1:] & on_straight[:-1]

@@ -202,19 +202,10 @@ def loop_data(loop, penalty: float) -> LoopCData:
         u_trim=np.asarray(loop.u_trim, float), u_min=np.asarray(loop.u_min, float),
         u_max=np.asarray(loop.u_max, float), dx_domain=np.asarray(loop.dx_domain, float),
         H=H, beta=beta, Y0=-Hinv @ c_of_dx,
-        V_free=_free_map(qp),
+        V_free=qp.free_map,
         h=qp._h * sd, Gx=qp._Gx * sd[:, None],
         Gax=qp._Gax * sd[:, None], Gu=Gu * sd[:, None], b_const=b_const * scale[nd:], A=A,
         Hinv=Hinv, mu=mu, e_quad=eq, step=step, penalty=float(penalty))
-
-
-def _free_map(qp) -> np.ndarray:
-    """``V`` of the v-problem's unconstrained optimum ``v* = V dx``: ``H_eff = H_vv`` plus
-    t's curvature on the first ``nt`` decisions (as :class:`~smpc_autopilot.qp.LoopQP`)."""
-    nv, nt = qp.nv, qp.nt
-    H_eff = qp.H[:nv, :nv].copy()
-    H_eff[:nt, :nt] += qp.H[nv:, nv:]
-    return -np.linalg.solve(H_eff, qp._Sxv2)
 
 
 def reference_v(data: LoopCData, dx: np.ndarray, du_trim: np.ndarray) -> np.ndarray | None:

@@ -153,19 +153,23 @@ class LoopQP:
         #: the last solve's multipliers of the design rows first (then, except for piqp's
         #: split QP, of the |v| <= t rows); None: not known
         self.multipliers = None
-        self._free = None
-        if unconstrained_check and self._c_const is None and bool(np.all(G_t >= 0.0)):
+        #: ``M`` of the v-problem's unconstrained minimiser ``v* = M dx`` (module docstring),
+        #: where t = |v| is optimal (no constant linear cost, G_t >= 0); else None
+        self.free_map = None
+        if self._c_const is None and bool(np.all(G_t >= 0.0)):
             H_eff = self.H[:self.nv, :self.nv].copy()
             if self.with_t:
                 H_eff[:self.nt, :self.nt] += self.H[self.nv:, self.nv:]
+            self.free_map = -np.linalg.solve(H_eff, self._Sxv2)
+        self._free = None
+        if unconstrained_check and self.free_map is not None:
             I = np.eye(self.nv)
-            # v* = M dx; the rows and both bounds as one check  C [v; |v|] <= [rhs; hi; -lo]
+            # the rows and both bounds as one check  C [v; |v|] <= [rhs; hi; -lo]
             C = np.zeros((self.m_design + 2 * self.nv, ny))
             C[:self.m_design] = self.G[:self.m_design]
             C[self.m_design:self.m_design + self.nv, :self.nv] = I
             C[self.m_design + self.nv:, :self.nv] = -I
-            self._free = (-np.linalg.solve(H_eff, self._Sxv2), np.ascontiguousarray(C),
-                          np.concatenate([hi, -lo]))
+            self._free = (np.ascontiguousarray(C), np.concatenate([hi, -lo]))
 
     def linear_term(self, dx: np.ndarray) -> np.ndarray:
         c = self._c
@@ -189,8 +193,8 @@ class LoopQP:
         """The unconstrained optimum ``v* = M dx`` if it meets every row and bound, else None."""
         if self._free is None:
             return None
-        M, C, bounds = self._free
-        v = M @ dx
+        C, bounds = self._free
+        v = self.free_map @ dx
         y = np.concatenate((v, np.abs(v[:self.nt]))) if self.with_t else v
         if (C @ y <= np.concatenate((rhs[:self.m_design], bounds))).all():
             return y
@@ -279,24 +283,31 @@ class _PiqpBackend:
         self._rows = m if self.split else qp.G.shape[0]
         self._certificate = None
 
-    def _certified_infeasible(self, h, y=None) -> bool:
-        """Whether ``y`` (default: the kept certificate) proves ``{G z <= h, bounds}``
-        empty: ``y' h + max(w, 0)' z_hi - max(-w, 0)' z_lo < 0`` with ``w = -G' y``, by a
-        margin above the rounding of every term (w's included)."""
-        y = self._certificate if y is None else y
-        if y is None:
-            return False
+    def _certificate_for(self, y: np.ndarray) -> tuple:
+        """``(y, b, s)`` of row multipliers ``y >= 0``: with ``w = -G' y`` the bounds' part
+        ``b = max(w, 0)' z_hi - max(-w, 0)' z_lo`` and the magnitude ``s`` of its terms and of
+        w's rounding (``|G|' y . max|z|``), neither depending on h."""
         w = -(self._G.T @ y)
-        terms = np.concatenate([y * h, np.maximum(w, 0.0) * self._hi,
-                                -np.maximum(-w, 0.0) * self._lo])
-        value = float(np.sum(terms))
+        bound_terms = np.concatenate([np.maximum(w, 0.0) * self._hi,
+                                      -np.maximum(-w, 0.0) * self._lo])
         z_max = np.maximum(np.abs(self._lo), np.abs(self._hi))
-        scale = float(np.sum(np.abs(terms))) + float((np.abs(self._G).T @ y) @ z_max)
-        return value < -1e-9 * max(1.0, scale)
+        return (y, float(np.sum(bound_terms)),
+                float(np.sum(np.abs(bound_terms))) + float((np.abs(self._G).T @ y) @ z_max))
+
+    @staticmethod
+    def _proves_empty(certificate: tuple | None, h) -> bool:
+        """Whether ``y' h + b < 0`` (Farkas: ``{G z <= h, bounds}`` is empty), by a margin
+        above the rounding of every term."""
+        if certificate is None:
+            return False
+        y, bound_part, magnitude = certificate
+        yh = y * h
+        value = float(np.sum(yh)) + bound_part
+        return value < -1e-9 * max(1.0, float(np.sum(np.abs(yh))) + magnitude)
 
     def solve(self, c, h):
         h = h[:self._rows]
-        if self._certified_infeasible(h):
+        if self._proves_empty(self._certificate, h):
             self.multipliers = None
             return None, "PRIMAL_INFEASIBLE_CERTIFIED", False, 0
         if self._T is not None:
@@ -314,9 +325,9 @@ class _PiqpBackend:
         res = self.solver.result
         self.multipliers = np.array(res.z_u) if ok else None
         if status == self._piqp.PIQP_PRIMAL_INFEASIBLE:
-            y = np.maximum(np.array(res.z_u), 0.0)
-            if self._certified_infeasible(h, y):   # else keep the one held before
-                self._certificate = y
+            certificate = self._certificate_for(np.maximum(np.array(res.z_u), 0.0))
+            if self._proves_empty(certificate, h):   # else keep the one held before
+                self._certificate = certificate
         x = None
         if ok:
             x = np.array(res.x)
