@@ -13,7 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["WindSettings", "draw_wind_intensity_mps"]
+__all__ = ["WindSettings", "draw_wind_intensity_mps", "dryden_lateral_gust", "dryden_lateral_psd",
+           "track_hold_heading_wander_radps"]
 
 TURBULENCE_TYPES = {"none": 0, "milspec": 3, "tustin": 4}
 
@@ -78,3 +79,57 @@ def draw_wind_intensity_mps(rng: np.random.Generator, max_intensity_mps: float) 
     if not max_intensity_mps >= 0.0:
         raise ValueError("max_intensity_mps must be >= 0")
     return float(rng.uniform(-max_intensity_mps, max_intensity_mps))
+
+
+_FT = 0.3048
+
+
+def dryden_lateral_gust(altitude_agl_m: float, wind_20ft_mps: float) -> tuple[float, float]:
+    """Standard deviation [m/s] and scale length [m] of the Dryden lateral gust ``v_g`` below
+    1000 ft, MIL-F-8785C as JSBSim's Milspec model takes them (h in ft):
+    ``sigma_v = 0.1 W20 / (0.177 + 0.000823 h)^0.4``, ``L_v = h / (0.177 + 0.000823 h)^1.2``.
+    """
+    h_ft = altitude_agl_m / _FT
+    if not 0.0 < h_ft <= 1000.0:
+        raise ValueError(f"altitude {altitude_agl_m} m AGL is outside the low-altitude "
+                         "model's (0, 1000 ft]")
+    base = 0.177 + 0.000823 * h_ft
+    return 0.1 * wind_20ft_mps / base**0.4, h_ft / base**1.2 * _FT
+
+
+def dryden_lateral_psd(omega_radps, sigma_mps: float, scale_m: float, airspeed_mps: float):
+    """One-sided Dryden spectrum of ``v_g`` in time, (m/s)^2 per rad/s, over ``omega >= 0``:
+    ``Phi(w) = sigma^2 L / (pi V) (1 + 3 (L w / V)^2) / (1 + (L w / V)^2)^2``
+    (``integral_0^inf Phi = sigma^2``)."""
+    x = scale_m * np.asarray(omega_radps, float) / airspeed_mps
+    return sigma_mps**2 * scale_m / (np.pi * airspeed_mps) * (1 + 3 * x**2) / (1 + x**2) ** 2
+
+
+def track_hold_heading_wander_radps(airspeed_mps: float, altitude_agl_m: float,
+                                    wind_20ft_mps: float, window_s: float = 1.0) -> float:
+    """Heading change per second that a side gust forces on an aircraft that holds its
+    ground track exactly, rad/s: the mean ``|diff|`` of consecutive ``window_s`` means of its
+    crab angle ``v_g / V`` (small angles), divided by ``window_s``, for the Gaussian Dryden
+    gust of :func:`dryden_lateral_gust`:
+
+        E|d| = sqrt(2 / pi) std(d),  var(d) = integral_0^inf Phi(w) |1 - e^{-j w T}|^2
+                                               sinc^2(w T / 2) dw / V^2
+
+    (``T = window_s``; ``sinc(x) = sin(x) / x`` is the window mean's gain). A yardstick, not
+    a bound: an aircraft that lets the gust move it off the line turns less.
+    """
+    from scipy.integrate import quad
+
+    if wind_20ft_mps == 0.0:
+        return 0.0
+    sigma, scale = dryden_lateral_gust(altitude_agl_m, wind_20ft_mps)
+    t = window_s
+
+    def integrand(w):
+        mean_gain = np.sinc(w * t / (2.0 * np.pi)) ** 2  # numpy's sinc is sin(pi x)/(pi x)
+        return dryden_lateral_psd(w, sigma, scale, airspeed_mps) * mean_gain * (
+            2.0 - 2.0 * np.cos(w * t))
+
+    # the integrand decays as w^-4; its lobes end by ~100 / T
+    var = quad(integrand, 0.0, 200.0 / t, limit=400)[0]
+    return math.sqrt(2.0 / math.pi) * math.sqrt(var) / airspeed_mps / t

@@ -30,7 +30,11 @@
   flown wholly on straight legs (there the planned heading is constant, so all of it is
   wander: gusts and cross-track corrections, growing with the time on straights), and
   ``extra_heading_turns_in_turns``, the rest beyond the plan (the turns' overshoot,
-  loops and the approach).
+  loops and the approach). Beside them, ``straight_track_hold_wander_turns``: the wander
+  the same straight windows would show on an aircraft that held its ground track exactly
+  in the run's Dryden gusts (:func:`aircraft.wind.track_hold_heading_wander_radps` times
+  their duration; NaN when not given): the crab the gusts ask for, a yardstick for the
+  flown wander.
 """
 
 from __future__ import annotations
@@ -45,7 +49,7 @@ from campaigns.sil.flight_log import COLUMNS, FlightLog
 
 __all__ = ["DEVIATION_BOUNDS", "REFERENCE_BOUNDS", "STRAIGHT_PHASE", "RunMetrics",
            "compute_metrics", "planned_turn_rad", "extra_heading_turns",
-           "straight_heading_wander_turns"]
+           "straight_heading_wander_turns", "straight_track_hold_wander_turns"]
 
 def _deviation_column(state: str) -> str:
     """The log's deviation column of a state: ``d`` + its state column (``du_mps``)."""
@@ -134,6 +138,7 @@ class RunMetrics:
     extra_heading_turns: float = float("nan")
     straight_heading_wander_turns: float = float("nan")
     extra_heading_turns_in_turns: float = float("nan")
+    straight_track_hold_wander_turns: float = float("nan")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -181,6 +186,13 @@ def extra_heading_turns(psi_rad: np.ndarray, planned_rad: float, samples_per_s: 
     return float((np.sum(np.abs(np.diff(mean_1s))) - planned_rad) / (2.0 * np.pi))
 
 
+def _straight_window_pairs(phase: np.ndarray, windows: int, samples_per_s: int) -> np.ndarray:
+    """For each pair of consecutive 1 s windows, whether both are wholly on a straight leg."""
+    on_straight = np.all(np.asarray(phase)[:windows * samples_per_s].reshape(
+        windows, samples_per_s) == STRAIGHT_PHASE, axis=1)
+    return on_straight[1:] & on_straight[:-1]
+
+
 def straight_heading_wander_turns(psi_rad: np.ndarray, phase: np.ndarray,
                                   samples_per_s: int = 10) -> float:
     """``sum |diff(psi_1s)|`` between consecutive 1 s windows whose samples are all on a
@@ -189,15 +201,27 @@ def straight_heading_wander_turns(psi_rad: np.ndarray, phase: np.ndarray,
     k = len(mean_1s)
     if k < 2:
         return float("nan")
-    on_straight = np.all(np.asarray(phase)[:k * samples_per_s].reshape(k, samples_per_s)
-                         == STRAIGHT_PHASE, axis=1)
-    both = on_straight[1:] & on_straight[:-1]
+    both = _straight_window_pairs(phase, k, samples_per_s)
     return float(np.sum(np.abs(np.diff(mean_1s))[both]) / (2.0 * np.pi))
 
 
-def compute_metrics(log: FlightLog, planned_turn: float = float("nan")) -> RunMetrics:
+def straight_track_hold_wander_turns(phase: np.ndarray, wander_radps: float,
+                                     samples_per_s: int = 10) -> float:
+    """``wander_radps`` (a track-holding aircraft's mean heading change per second,
+    :func:`aircraft.wind.track_hold_heading_wander_radps`) over the pairs of straight 1 s
+    windows :func:`straight_heading_wander_turns` sums, in full turns."""
+    k = len(phase) // samples_per_s
+    if k < 2 or not np.isfinite(wander_radps):
+        return float("nan")
+    pairs = int(np.sum(_straight_window_pairs(phase, k, samples_per_s)))
+    return float(wander_radps * pairs / (2.0 * np.pi))
+
+
+def compute_metrics(log: FlightLog, planned_turn: float = float("nan"),
+                    track_hold_wander_radps: float = float("nan")) -> RunMetrics:
     """Metrics of a flight log (see the module docstring for each definition);
-    ``planned_turn`` is the mission's :func:`planned_turn_rad`."""
+    ``planned_turn`` is the mission's :func:`planned_turn_rad`, ``track_hold_wander_radps``
+    the run's :func:`aircraft.wind.track_hold_heading_wander_radps`."""
     if len(log) == 0:
         raise ValueError("empty flight log")
     straight = log["phase"] == STRAIGHT_PHASE
@@ -248,4 +272,6 @@ def compute_metrics(log: FlightLog, planned_turn: float = float("nan")) -> RunMe
         extra_heading_turns=extra,
         straight_heading_wander_turns=wander,
         extra_heading_turns_in_turns=extra - wander,
+        straight_track_hold_wander_turns=straight_track_hold_wander_turns(
+            log["phase"], track_hold_wander_radps),
     )

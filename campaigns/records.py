@@ -123,7 +123,7 @@ _STATS_FIELDS = ("sim_time_s", "wall_time_s", "real_time_factor", "compute_per_s
                  "qp_median_ms", "qp_p99_ms", "fallbacks", "waypoints_reached",
                  "altitude_error_rms_m", "step_median_ms", "step_p99_ms",
                  "extra_heading_turns", "straight_heading_wander_turns",
-                 "extra_heading_turns_in_turns")
+                 "extra_heading_turns_in_turns", "straight_track_hold_wander_turns")
 
 
 def _stats(values: list) -> dict:

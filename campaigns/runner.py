@@ -99,7 +99,7 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
     except Exception as exc:  # noqa: BLE001 - a run's failure must not stop the campaign
         wall = time.perf_counter() - start
         partial = getattr(exc, "partial_log", None)
-        metrics = (compute_metrics(partial, _planned_turn(settings, spec))
+        metrics = (compute_metrics(partial, *_heading_yardsticks(settings, spec))
                    if partial is not None and len(partial) else None)
         frame = traceback.extract_tb(exc.__traceback__)[-1]
         reason = (f"{type(exc).__name__}: {exc} "
@@ -112,7 +112,7 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
             link.end_flight("run finished", accept_uploads=False)
             link.close()
     wall = time.perf_counter() - start
-    metrics = compute_metrics(flight.log, _planned_turn(settings, spec))
+    metrics = compute_metrics(flight.log, *_heading_yardsticks(settings, spec))
     status, reason = COMPLETED, ""
     if settings.max_sim_time_s == 0 and not metrics.mission_completed:
         status = FAILED
@@ -121,16 +121,25 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
     return RunOutcome(RunRecord(spec, status, reason, wall, metrics, flight.extra), flight.log)
 
 
-def _planned_turn(settings: CampaignSettings, spec: RunSpec) -> float:
+def _heading_yardsticks(settings: CampaignSettings, spec: RunSpec) -> tuple[float, float]:
     """The mission's planned turning for this run's turn radius, rad
-    (:func:`campaigns.metrics.planned_turn_rad`)."""
-    from campaigns.sil import loop as sil
+    (:func:`campaigns.metrics.planned_turn_rad`), and the heading wander per second of an
+    aircraft that holds its track in this run's gusts at the mission's median altitude,
+    rad/s (:func:`aircraft.wind.track_hold_heading_wander_radps`; 0 in calm air)."""
+    from aircraft.wind import track_hold_heading_wander_radps
     from campaigns.metrics import planned_turn_rad
+    from campaigns.sil import loop as sil
 
     wps = sil.mission_for(settings.mission_path).waypoints
-    radius = sil.guidance_settings_for(NOMINAL_AIRSPEED_MPS * spec.speed_scale,
-                                       settings.guidance_settings).turn_radius_m
-    return planned_turn_rad([w.north_m for w in wps], [w.east_m for w in wps], radius)
+    airspeed = NOMINAL_AIRSPEED_MPS * spec.speed_scale
+    radius = sil.guidance_settings_for(airspeed, settings.guidance_settings).turn_radius_m
+    planned = planned_turn_rad([w.north_m for w in wps], [w.east_m for w in wps], radius)
+    try:
+        wander = track_hold_heading_wander_radps(
+            airspeed, float(np.median([w.altitude_m for w in wps])), settings.turbulence_w20_mps)
+    except ValueError:  # above the Dryden low-altitude model's 1000 ft
+        wander = float("nan")
+    return planned, wander
 
 
 @dataclass(frozen=True)

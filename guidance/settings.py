@@ -98,13 +98,21 @@ class GuidanceSettings:
         so the ground track, not the nose, follows the leg. Without it a crosswind leaves a
         steady cross-track error of ``w / (V cte_gain)`` outside the no-correction zone.
     wind_filter_time_constant_s : float
-        Time constant of the first-order filter on the wind estimate, s.
+        Time constant of the first-order filter on the wind estimate, s. 2 s: the heading
+        reference takes up the crab a gust asks for before the cross-track loop has to
+        (5 s flew 25-40 % more heading wander on the straights in the campaigns' Dryden
+        turbulence, for the same CTE).
     heading_kp : float
         Proportional gain of the heading PID, rad of bank per rad of heading error.
     heading_ki_per_s : float
         Integral gain of the heading PID, rad of bank per rad s of heading error.
     heading_kd_s : float
         Derivative gain of the heading PID, rad of bank per rad/s of heading-error rate.
+        A derivative turns the gusts' yaw jitter into bank commands: in the campaigns'
+        Dryden turbulence 0.2 s flew about 10 % more heading change on the straights than
+        0.1 s, 0.5 s about 60 % more, for the same CTE; 0 flew slightly less, but the
+        kinematic aircraft (no damping of its own) then settles more slowly after the
+        urban lead turns (CTE RMS 0.63 m against 0.44 m with late turns).
     heading_derivative_filter_s : float
         Time constant of the first-order filter on the derivative term, s.
     bank_limit_deg : float
@@ -130,10 +138,10 @@ class GuidanceSettings:
     airspeed_rate_limit_mps2: float = 0.5
     climb_rate_limit_mps: float = 2.0
     wind_correction: bool = True
-    wind_filter_time_constant_s: float = 5.0
+    wind_filter_time_constant_s: float = 2.0
     heading_kp: float = 1.0
     heading_ki_per_s: float = 0.02
-    heading_kd_s: float = 0.2
+    heading_kd_s: float = 0.1
     heading_derivative_filter_s: float = 0.3
     bank_limit_deg: float = 30.0
     bank_rate_limit_dps: float = 15.0

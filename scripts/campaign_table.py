@@ -53,6 +53,7 @@ def row(folder: Path) -> dict:
         "extra_heading_turns_median": stat("extra_heading_turns", "median"),
         "extra_in_turns_median": stat("extra_heading_turns_in_turns", "median"),
         "straight_wander_median": stat("straight_heading_wander_turns", "median"),
+        "track_hold_wander_median": stat("straight_track_hold_wander_turns", "median"),
         "battery_used_mean_pct": stat("battery_used_pct", "mean"),
         "mission_time_mean_s": stat("sim_time_s", "mean"),
         "step_median_ms": stat("step_median_ms", "median"),
@@ -71,7 +72,7 @@ def markdown(rows: list[dict]) -> str:
     head = ("| mission | runs | hard / soft / feedback, long. % | hard / soft / feedback, lat. % "
             "| governed long. / lat. % | worst state outside box, pooled / worst run % "
             "| u / h / phi vs guidance refs, pooled % (worst run) | h error RMS, worst run "
-            "| CTE RMS mean | extra turns (in turns + straight wander), median | battery used | mission time "
+            "| CTE RMS mean | extra turns (in turns + straight wander; a track-holder's wander), median | battery used | mission time "
             "| step median / p99 ms | real-time factor |")
     lines = [head, "|" + "---|" * 14]
     for r in rows:
@@ -95,7 +96,8 @@ def markdown(rows: list[dict]) -> str:
             f"| {f(r['altitude_error_rms_worst_m'], '.2f')} m | {f(r['cte_rms_mean_m'], '.2f')} m "
             f"| {f(r['extra_heading_turns_median'], '.2f')} "
             f"({f(r.get('extra_in_turns_median'), '.2f')} + "
-            f"{f(r.get('straight_wander_median'), '.2f')}) "
+            f"{f(r.get('straight_wander_median'), '.2f')}; "
+            f"{f(r.get('track_hold_wander_median'), '.2f')}) "
             f"| {f(r['battery_used_mean_pct'], '.1f')} % | {f(r['mission_time_mean_s'], '.0f')} s "
             f"| {f(r['step_median_ms'], '.2f')} / {f(r['step_p99_ms'], '.2f')} "
             f"| {f(r['real_time_factor_median'], '.0f')} |")

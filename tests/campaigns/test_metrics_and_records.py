@@ -183,6 +183,20 @@ def test_straight_leg_wander_is_split_from_the_turns():
     assert straight_heading_wander_turns(flat, phase) < 1e-12
 
 
+def test_track_hold_wander_counts_the_straight_window_pairs():
+    """The yardstick is the rate times the pairs of straight 1 s windows: the 180 windows of
+    the straight leg above make 179 pairs; NaN without a rate."""
+    import math
+
+    from campaigns.metrics import STRAIGHT_PHASE, straight_track_hold_wander_turns
+
+    phase = np.where(np.arange(0.0, 200.0, 0.1) < 20.0, 1, STRAIGHT_PHASE)
+    rate = math.radians(0.15)
+    assert straight_track_hold_wander_turns(phase, rate) == pytest.approx(
+        rate * 179 / (2 * math.pi))
+    assert math.isnan(straight_track_hold_wander_turns(phase, float("nan")))
+
+
 def test_a_reversal_across_a_lane_narrower_than_two_radii_is_planned_as_its_bulb():
     import math
 
