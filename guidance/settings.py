@@ -98,10 +98,11 @@ class GuidanceSettings:
         so the ground track, not the nose, follows the leg. Without it a crosswind leaves a
         steady cross-track error of ``w / (V cte_gain)`` outside the no-correction zone.
     wind_filter_time_constant_s : float
-        Time constant of the first-order filter on the wind estimate, s. 2 s: the heading
-        reference takes up the crab a gust asks for before the cross-track loop has to
-        (5 s flew 25-40 % more heading wander on the straights in the campaigns' Dryden
-        turbulence, for the same CTE).
+        Time constant of the first-order filter on the wind estimate, s. Faster filters
+        take up a gust's crab sooner (2 s: about 10 % less heading wander on the urban and
+        landslide straights than 5 s) but pass the turns' sideslip into the heading
+        reference (paddy's short lanes: CTE RMS 1.71 m against 1.55 m; holding the estimate
+        in turns did not recover it), so 5 s.
     heading_kp : float
         Proportional gain of the heading PID, rad of bank per rad of heading error.
     heading_ki_per_s : float
@@ -138,7 +139,7 @@ class GuidanceSettings:
     airspeed_rate_limit_mps2: float = 0.5
     climb_rate_limit_mps: float = 2.0
     wind_correction: bool = True
-    wind_filter_time_constant_s: float = 2.0
+    wind_filter_time_constant_s: float = 5.0
     heading_kp: float = 1.0
     heading_ki_per_s: float = 0.02
     heading_kd_s: float = 0.1

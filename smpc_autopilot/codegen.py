@@ -31,7 +31,13 @@ rows (sparse) are stored. The Cholesky factor of the active rows' Gram matrix
 ``A_A H~^-1 A_A'`` grows by one column per addition (a triangular solve with stored
 reciprocals of its diagonal: one ``sqrtf`` and one division per added row, none in the loops
 over rows and columns) and is refactored after a drop. Warm start: the previous step's
-active set, rows of negative multiplier dropped. Iterations (additions and drops) are capped
+active set, rows of negative multiplier dropped. When no row is violated after iterating,
+the final active set's multipliers are computed again from scratch (``S lam = A_A y0 -
+b_A``) with two steps of iterative refinement on the active rows' residual, and the rows
+scanned once more: the iterations' rounding, accumulated in y's updates, stays out of the
+solution. With it (and ``dependence_tol``) a T = 3 design's float step is within 6e-5 of
+the double-precision Python step on every step of a 60 s paddy flight (without: 2.6e-2,
+5 steps above 1e-4). Iterations (additions and drops) are capped
 at ``max_iterations``; reaching the cap, or a violated row that depends on the active ones
 with no multiplier to give way (an infeasible QP), hands the step to the soft QP.
 
@@ -87,7 +93,10 @@ class CodegenSettings:
         A scaled row (``||L^-1 a_i|| = 1``) is violated above this.
     dependence_tol : float
         A violated row whose squared projection on the active rows' null space is below
-        this depends on them.
+        this depends on them. 1e-7: the rows have unit norm, so single precision computes
+        that squared projection to about 1e-7; below it a row that only rounding violates
+        was taken as independent and its step (violation over projection) moved a T = 3
+        design's throttle by 1e-2.
     warm_start : bool
         When the unconstrained optimum is infeasible, start from the previous step's active
         set (True) or from no active row (False).
@@ -96,7 +105,7 @@ class CodegenSettings:
     max_iterations: int = 100
     soft_iterations: int = 200
     feasibility_tol: float = 1e-7
-    dependence_tol: float = 1e-9
+    dependence_tol: float = 1e-7
     warm_start: bool = True
 
     def __post_init__(self) -> None:
@@ -476,6 +485,20 @@ static void warm_start(const mh850_loop *L, mh850_memory *mem, uint16_t *iters) 
   primal(L);
 }
 
+/* the final active set's multipliers from scratch, S lam = A_A y0 - b_A, then two steps of
+   iterative refinement, lam += S^-1 (A_A y - b_A): the iterations' rounding, accumulated
+   in y's updates, left out of the solution */
+static void refine(const mh850_loop *L) {
+  for (uint8_t pass = 0; pass < 3; pass++) {
+    const float *at = pass ? ws_y : ws_y0;
+    for (uint8_t j = 0; j < ws_q; j++) ws_x[j] = row_dot(L, ws_act[j], at) - row_b(L, ws_act[j]);
+    forward(ws_q);
+    backward(ws_q);
+    for (uint8_t j = 0; j < ws_q; j++) ws_lam[j] = pass ? ws_lam[j] + ws_r[j] : ws_r[j];
+    primal(L);
+  }
+}
+
 /* 1 when y meets every row (stops at the first violated one) */
 static uint8_t feasible(const mh850_loop *L, const float *y) {
   for (uint16_t i = 0; i < L->nr; i++)
@@ -502,6 +525,7 @@ static uint8_t hard_qp(const mh850_loop *L, mh850_memory *mem, uint16_t *iters) 
   if (feasible(L, ws_y)) return MH850_SOLVED;
   if (L->warm_start) warm_start(L, mem, iters);
   else for (uint8_t i = 0; i < ny; i++) ws_y[i] = ws_y0[i];
+  uint8_t refined = 0;
   for (;;) {
     uint16_t p = 0xFFFF;       /* the most violated row */
     float sp = L->feas_tol;
@@ -510,7 +534,12 @@ static uint8_t hard_qp(const mh850_loop *L, mh850_memory *mem, uint16_t *iters) 
       float s = row_dot(L, i, ws_y) - row_b(L, i);
       if (s > sp) { sp = s; p = i; }
     }
-    if (p == 0xFFFF) return MH850_SOLVED;
+    if (p == 0xFFFF) {
+      if (*iters == 0 || refined) return MH850_SOLVED;
+      refine(L);      /* then scan the refined point's rows once more */
+      refined = 1;
+      continue;
+    }
     float lamp = 0.0f;
     for (;;) {
       if (*iters >= L->max_iterations) return MH850_ITERATION_LIMIT;

@@ -26,6 +26,27 @@ def test_piqp_equals_daqp_on_random_feasible_states(small_design, loop_name, rng
     assert solved >= 30
 
 
+@pytest.mark.parametrize("loop_name", ["longitudinal", "lateral"])
+def test_a_solved_qp_is_polished_to_the_exact_optimum(small_design, loop_name, rng):
+    """piqp's solution polished on its active set is DAQP's (an exact active-set method) to
+    rounding, not to piqp's tolerance, on QPs with active rows; the polish serves them all."""
+    loop = getattr(small_design, loop_name)
+    a, b = (LoopQP(loop, name, unconstrained_check=False) for name in ("piqp", "daqp"))
+    polished = constrained = 0
+    for scale in np.linspace(0.05, 0.3, 150):
+        dx = rng.uniform(-1, 1, loop.n) * loop.state_box * scale
+        sa, sb = a.solve(dx), b.solve(dx)
+        assert sa.ok == sb.ok
+        if not sa.ok or np.min(loop.rhs(dx) - loop.G_v @ sb.v - loop.G_t @ np.abs(sb.v)) > 1e-9:
+            continue
+        constrained += 1
+        if a.backend.polished:
+            polished += 1
+            assert np.max(np.abs(sa.v - sb.v)) < 1e-9
+            assert np.all(loop.G_v @ sa.v + loop.G_t @ np.abs(sa.v) <= loop.rhs(dx) + 1e-9)
+    assert constrained >= 5 and polished == constrained
+
+
 def test_qp_optimum_is_the_cost_minimizer_when_unconstrained(small_design):
     # at dx = 0 the unconstrained minimizer v = 0 is feasible, hence optimal
     loop = small_design.longitudinal
