@@ -46,12 +46,14 @@ import numpy as np
 __all__ = ["QPSolution", "QPData", "QPBackend", "LoopQP", "SoftLoopQP", "make_backend",
            "register_backend", "BACKENDS", "estimate_multiplier_bound", "UNCONSTRAINED_OPTIMAL"]
 
-#: piqp's absolute tolerance (relative: a tenth of it). Chosen from the actuators'
-#: resolution: a 1 us step of a 1000 us servo or ESC pulse is 1e-3 of the range, and at 1e-9
-#: the split QP's first-step input differs from a 1e-11 solve of the lifted one by at most
-#: 7e-5 over the constrained QPs of a slow urban flight (2e-4 at 1e-8)
-#: (``scripts/benchmark.py --only smpc`` reports it as ``max_abs_v0_difference_to_tight``).
-PIQP_EPS_ABS = 1e-9
+#: piqp's absolute tolerance (relative: a tenth of it). A solved QP is polished on its
+#: active set afterwards (:class:`_PiqpBackend`), so piqp only has to find that set: at 1e-8
+#: the polish served every constrained QP of a 60 s paddy flight at horizons 15 and 3 (the
+#: result DAQP's to 1e-11) with one interior-point iteration fewer than at 1e-9; at 1e-7 it
+#: failed on 2 of 597 and left those 1.2e-5 from the optimum. Without the polish 1e-9 kept
+#: the first-step input within 7e-5 of a 1e-11 solve, a tenth of a 1 us servo step
+#: (``scripts/benchmark.py --only smpc``: ``max_abs_v0_difference_to_tight``).
+PIQP_EPS_ABS = 1e-8
 
 
 @dataclass(frozen=True)
@@ -295,6 +297,9 @@ class _PiqpBackend:
         self._certificate = None
         #: whether the last solve's solution is the polished one (class docstring)
         self.polished = False
+        from scipy.linalg.lapack import dgesv
+
+        self._gesv = dgesv
 
     def _certificate_for(self, y: np.ndarray) -> tuple:
         """``(y, b, s)`` of row multipliers ``y >= 0``: with ``w = -G' y`` the bounds' part
@@ -366,30 +371,36 @@ class _PiqpBackend:
             at_lo |= np.concatenate([p <= n, n < p])
         at_hi &= ~at_lo
         tol = 1e-9 * max(1.0, float(np.max(np.abs(h))))
+        gesv = self._gesv
         for _ in range(corrections + 1):
-            fixed = at_lo | at_hi
-            free = ~fixed
-            zf = np.where(at_lo, lo, np.where(at_hi, hi, z))
-            G_af = G[active][:, free]
-            n_free, n_act = G_af.shape[1], G_af.shape[0]
-            kkt = np.zeros((n_free + n_act, n_free + n_act))
-            kkt[:n_free, :n_free] = H[np.ix_(free, free)]
-            kkt[:n_free, n_free:] = G_af.T
-            kkt[n_free:, :n_free] = G_af
-            rhs = np.concatenate([-c[free] - H[np.ix_(free, fixed)] @ zf[fixed],
-                                  h[active] - G[active][:, fixed] @ zf[fixed]])
-            try:
-                sol = np.linalg.solve(kkt, rhs)
-            except np.linalg.LinAlgError:  # dependent active rows: keep piqp's
+            fi = np.flatnonzero(~(at_lo | at_hi))
+            ai = np.flatnonzero(active)
+            nf = fi.size
+            fixed = np.where(at_lo, lo, np.where(at_hi, hi, 0.0))
+            fixed[fi] = 0.0
+            H_f = H.take(fi, axis=0)
+            G_a = G.take(ai, axis=0)
+            G_af = G_a.take(fi, axis=1)
+            kkt = np.zeros((nf + ai.size, nf + ai.size))
+            kkt[:nf, :nf] = H_f.take(fi, axis=1)
+            kkt[:nf, nf:] = G_af.T
+            kkt[nf:, :nf] = G_af
+            rhs = np.concatenate([-c.take(fi), h.take(ai)])
+            if fixed.any():
+                rhs[:nf] -= H_f @ fixed
+                rhs[nf:] -= G_a @ fixed
+            _lu, _piv, sol, info = gesv(kkt, rhs)
+            if info != 0:  # dependent active rows: keep piqp's
                 return None
-            zf[free] = sol[:n_free]
+            zf = fixed
+            zf[fi] = sol[:nf]
             lam = np.zeros(h.size)
-            lam[active] = sol[n_free:]
+            lam[ai] = sol[nf:]
             grad = H @ zf + c + G.T @ lam   # the bounds' multipliers: -grad at lo, grad at hi
-            wrong_row = active & (lam < -tol)
+            wrong_row = lam < -tol
             wrong_lo, wrong_hi = at_lo & (grad < -tol), at_hi & (grad > tol)
             over_row = G @ zf > h + tol
-            over_lo, over_hi = free & (zf < lo - tol), free & (zf > hi + tol)
+            over_lo, over_hi = zf < lo - tol, zf > hi + tol
             if not (wrong_row.any() or wrong_lo.any() or wrong_hi.any() or over_row.any()
                     or over_lo.any() or over_hi.any()):
                 return zf, lam
