@@ -37,7 +37,9 @@ b_A``) with two steps of iterative refinement on the active rows' residual, and 
 scanned once more: the iterations' rounding, accumulated in y's updates, stays out of the
 solution. With it (and ``dependence_tol``) a T = 3 design's float step is within 6e-5 of
 the double-precision Python step on every step of a 60 s paddy flight (without: 2.6e-2,
-5 steps above 1e-4). Iterations (additions and drops) are capped
+5 steps above 1e-4). With ny rows active (a vertex) a violated row
+depends on them whatever rounding leaves of its projection: only a partial step (a drop) is
+taken there. Iterations (additions and drops) are capped
 at ``max_iterations``; reaching the cap, or a violated row that depends on the active ones
 with no multiplier to give way (an infeasible QP), hands the step to the soft QP.
 
@@ -560,7 +562,10 @@ static uint8_t hard_qp(const mh850_loop *L, mh850_memory *mem, uint16_t *iters) 
         if (ws_r[j] <= 0.0f) continue;
         if (k < 0 || ws_lam[j] * ws_r[k] < ws_lam[k] * ws_r[j]) k = j;
       }
-      uint8_t full = zz > L->dep_tol;
+      /* with ny rows active the active set spans the space: a new row depends on them
+         whatever rounding leaves of its projection (a full step there would move y off
+         the active rows, and the row could not be added) */
+      uint8_t full = zz > L->dep_tol && ws_q < ny;
       if (!full && k < 0) return MH850_INFEASIBLE;
       float t;
       if (full && (k < 0 || sp * ws_r[k] <= ws_lam[k] * zz)) {
