@@ -11,8 +11,8 @@ import pytest
 
 from smpc_autopilot import embedded as emb
 from smpc_autopilot.autopilot import LoopController, nominal_model
-from smpc_autopilot.codegen import (DATA_NAME, HEADER_NAME, SOURCE_NAME, CodegenSettings,
-                                    generate, loop_data, reference_v)
+from smpc_autopilot.codegen import (DATA_NAME, HEADER_NAME, SOURCE_NAME, STATUS_NAMES,
+                                    CodegenSettings, generate, loop_data, reference_v)
 from smpc_autopilot.qp import UNCONSTRAINED_OPTIMAL, LoopQP
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -148,6 +148,27 @@ def test_outside_the_domain_the_soft_qp_serves_with_saturated_commands(small_des
     assert st["status"] == 1 and st["kind"] == 1 and rec.fallback_kind == "soft_qp"
     assert st["iterations"] == 0 and st["soft_iterations"] == CodegenSettings().soft_iterations
     assert np.all(u >= loop.u_min - 1e-7) and np.all(u <= loop.u_max + 1e-7)
+
+
+@needs_cc
+def test_at_a_fully_active_vertex_the_c_step_ends_before_its_cap(small_design, generated):
+    """With ny rows active a new violated row depends on them: a partial step or an
+    infeasible QP, never a full step (rounding leaves such a row a projection; taken as a
+    full step it could not be added, and the old step grew the violation until the cap).
+    Deviations up to 3 x the box reach the vertex often on the small design."""
+    out, _manifest = generated
+    host = emb.HostStep(emb.build_host(out))
+    rng = np.random.default_rng(0)
+    loop = small_design.longitudinal
+    ny = loop_data(loop, LoopController(loop).soft.penalty).ny
+    host.reset()
+    at_vertex = 0
+    for scale in np.linspace(0.1, 3.0, 400):
+        dx = rng.uniform(-1, 1, loop.n) * loop.state_box * scale
+        _u, st = host.step(loop.name, loop.x_trim + dx, loop.x_trim, loop.u_trim)
+        at_vertex += st["active"] == ny
+        assert STATUS_NAMES[st["status"]] != "ITERATION_LIMIT", (scale, st)
+    assert at_vertex >= 50
 
 
 @needs_cc
