@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aircraft.properties import FT_PER_M, M_PER_FT
+
 __all__ = ["WindSettings", "draw_wind_intensity_mps", "dryden_lateral_gust", "dryden_lateral_psd",
            "track_hold_heading_wander_radps"]
 
@@ -81,20 +83,17 @@ def draw_wind_intensity_mps(rng: np.random.Generator, max_intensity_mps: float) 
     return float(rng.uniform(-max_intensity_mps, max_intensity_mps))
 
 
-_FT = 0.3048
-
-
 def dryden_lateral_gust(altitude_agl_m: float, wind_20ft_mps: float) -> tuple[float, float]:
     """Standard deviation [m/s] and scale length [m] of the Dryden lateral gust ``v_g`` below
     1000 ft, MIL-F-8785C as JSBSim's Milspec model takes them (h in ft):
     ``sigma_v = 0.1 W20 / (0.177 + 0.000823 h)^0.4``, ``L_v = h / (0.177 + 0.000823 h)^1.2``.
     """
-    h_ft = altitude_agl_m / _FT
+    h_ft = altitude_agl_m * FT_PER_M
     if not 0.0 < h_ft <= 1000.0:
         raise ValueError(f"altitude {altitude_agl_m} m AGL is outside the low-altitude "
                          "model's (0, 1000 ft]")
     base = 0.177 + 0.000823 * h_ft
-    return 0.1 * wind_20ft_mps / base**0.4, h_ft / base**1.2 * _FT
+    return 0.1 * wind_20ft_mps / base**0.4, h_ft / base**1.2 * M_PER_FT
 
 
 def dryden_lateral_psd(omega_radps, sigma_mps: float, scale_m: float, airspeed_mps: float):

@@ -114,6 +114,8 @@ class RunMetrics:
         Heading change beyond the planned turns, full turns (module docstring).
     straight_heading_wander_turns, extra_heading_turns_in_turns : float
         Its two parts: on straight legs, and the rest (module docstring).
+    straight_track_hold_wander_turns : float
+        A track-holding aircraft's wander on the same straight windows (module docstring).
     """
 
     sim_time_s: float

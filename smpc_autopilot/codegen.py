@@ -465,21 +465,25 @@ static void primal(const mh850_loop *L) {
   for (uint8_t i = 0; i < ny; i++) ws_y[i] = ws_y0[i] - ws_y[i];
 }
 
+/* the active rows' multipliers: ws_lam = S^-1 (A_A at - b_A) (at = y0: from scratch), or
+   ws_lam += that (at = y: a refinement step on the active rows' residual) */
+static void active_multipliers(const mh850_loop *L, const float *at, uint8_t add) {
+  for (uint8_t j = 0; j < ws_q; j++) ws_x[j] = row_dot(L, ws_act[j], at) - row_b(L, ws_act[j]);
+  forward(ws_q);
+  backward(ws_q);
+  for (uint8_t j = 0; j < ws_q; j++) ws_lam[j] = add ? ws_lam[j] + ws_r[j] : ws_r[j];
+}
+
 /* the equality-constrained optimum on the warm-start rows, dropping negative multipliers */
 static void warm_start(const mh850_loop *L, mh850_memory *mem, uint16_t *iters) {
   uint8_t n = mem->nactive;
   for (uint8_t k = 0; k < n; k++) { ws_act[k] = mem->active[k]; ws_lam[k] = 0.0f; }
   rebuild(L, n);
   while (ws_q > 0) {
-    for (uint8_t j = 0; j < ws_q; j++)
-      ws_x[j] = row_dot(L, ws_act[j], ws_y0) - row_b(L, ws_act[j]);
-    forward(ws_q);
-    backward(ws_q);
+    active_multipliers(L, ws_y0, 0);
     uint8_t worst = 0;
-    for (uint8_t j = 0; j < ws_q; j++) {
-      ws_lam[j] = ws_r[j];
-      if (ws_r[j] < ws_r[worst]) worst = j;
-    }
+    for (uint8_t j = 0; j < ws_q; j++)
+      if (ws_lam[j] < ws_lam[worst]) worst = j;
     if (ws_lam[worst] >= 0.0f) break;
     drop(L, worst);
     (*iters)++;
@@ -492,11 +496,7 @@ static void warm_start(const mh850_loop *L, mh850_memory *mem, uint16_t *iters) 
    in y's updates, left out of the solution */
 static void refine(const mh850_loop *L) {
   for (uint8_t pass = 0; pass < 3; pass++) {
-    const float *at = pass ? ws_y : ws_y0;
-    for (uint8_t j = 0; j < ws_q; j++) ws_x[j] = row_dot(L, ws_act[j], at) - row_b(L, ws_act[j]);
-    forward(ws_q);
-    backward(ws_q);
-    for (uint8_t j = 0; j < ws_q; j++) ws_lam[j] = pass ? ws_lam[j] + ws_r[j] : ws_r[j];
+    active_multipliers(L, pass ? ws_y : ws_y0, pass);
     primal(L);
   }
 }

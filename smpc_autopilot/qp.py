@@ -164,6 +164,9 @@ class LoopQP:
                 H_eff[:self.nt, :self.nt] += self.H[self.nv:, self.nv:]
             self.free_map = -np.linalg.solve(H_eff, self._Sxv2)
         self._free = None
+        # the multipliers of a step at the unconstrained optimum (no row active), shared
+        self._no_multipliers = np.zeros(self.G.shape[0])
+        self._no_multipliers.flags.writeable = False
         if unconstrained_check and self.free_map is not None:
             I = np.eye(self.nv)
             # the rows and both bounds as one check  C [v; |v|] <= [rhs; hi; -lo]
@@ -211,7 +214,7 @@ class LoopQP:
         x = self._unconstrained(dx, h)
         if x is not None:
             status, ok, it = UNCONSTRAINED_OPTIMAL, True, 0
-            self.multipliers = np.zeros(self.G.shape[0])
+            self.multipliers = self._no_multipliers
         else:
             c = self.linear_term(dx)
             x, status, ok, it = self.backend.solve(c, h)
@@ -376,8 +379,7 @@ class _PiqpBackend:
             fi = np.flatnonzero(~(at_lo | at_hi))
             ai = np.flatnonzero(active)
             nf = fi.size
-            fixed = np.where(at_lo, lo, np.where(at_hi, hi, 0.0))
-            fixed[fi] = 0.0
+            fixed = np.where(at_lo, lo, np.where(at_hi, hi, 0.0))   # 0 on the free ones
             H_f = H.take(fi, axis=0)
             G_a = G.take(ai, axis=0)
             G_af = G_a.take(fi, axis=1)
