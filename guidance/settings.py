@@ -71,8 +71,9 @@ class GuidanceSettings:
         Time constant with which the aircraft's heading follows the heading reference (the
         heading loop and the roll response together), s: the turn planner's model of the
         aircraft; 0 plans as if the aircraft flew the reference exactly. The default fits
-        the kinematic aircraft of :mod:`guidance.kinematic` (roll lag 0.3 s) under the
-        default heading loop: planned turns then land within about 1 m of the line.
+        the JSBSim MH850 under the SMPC, whose paddy-field reversals (the bulbs) land 2.6 m
+        off the next line on average with the kinematic aircraft's 0.45 s
+        (:mod:`guidance.kinematic`, roll lag 0.3 s) and 1.6 m with 0.8 s.
     lead_delay_s : float
         How long the aircraft's path in a lead turn (``lead_turns``) trails the reference's,
         s, at the start of a flight: the turn starts this much earlier than one flown exactly
@@ -133,7 +134,7 @@ class GuidanceSettings:
     turn_rate_limit_dps: float = 20.0
     turn_exit_tolerance_deg: float = 10.0
     lead_turns: bool = True
-    heading_lag_s: float = 0.45
+    heading_lag_s: float = 0.8
     lead_delay_s: float = 0.0
     lead_delay_gain: float = 0.5
     airspeed_rate_limit_mps2: float = 0.5

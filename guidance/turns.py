@@ -33,7 +33,11 @@ turn:
    point far down the leg (the shortest path, as Dubins'), and take the cheapest that
    lands on the line before the circle of the waypoint the leg leads to
    (``latest_landing_m``): a turn that skipped the leg would reach that waypoint before
-   being on its line. This is what picks the bulb for the paddy field (about 55 deg away
+   being on its line. A two-turn plan turns at most half a turn more than the plain turn,
+   ``beta + gamma <= |dpsi| + pi`` (the bulb, ``pi + 2 acos(d / 2R)``, always does): a
+   few metres off a line at a waypoint straight ahead, a loop and a loop back can land
+   exactly where the plain turn overshoots by a few metres, which the straight phase takes
+   out. This is what picks the bulb for the paddy field (about 55 deg away
    and 235 deg back with the smoother's limits): the loop the other way lands in the
    middle of the line, past its first waypoint;
 3. no "CC" lands (rare): take "C".
@@ -333,7 +337,8 @@ def plan_turn(north_m: float, east_m: float, heading_rad: float, rate_radps: flo
                                 for k in range(_SCAN_POINTS)} | {wrap})
             brackets += scan(s1, [beta for beta in betas if beta > 0.0])
         plans = [plan for plan in (solve(*bracket[1:]) for bracket in sorted(brackets))
-                 if plan is not None]
+                 if plan is not None and sum(angle for _, angle in plan.sweeps)
+                 <= abs(to_go) + math.pi]
         if plans:
             return min(plans, key=lambda plan: plan.cost_s)
     return TurnPlan(single, y_single, cost_single)

@@ -94,6 +94,19 @@ def test_a_turn_that_ends_short_of_the_line_is_a_single_turn():
     assert plan.kind == "C" and plan.sweeps[0][0] == -1
 
 
+def test_a_small_correction_is_never_a_loop():
+    """A paddy lane's middle waypoint reached 3 m off the line, the nose 9 deg away from it
+    and the reference turning back (seed 6061 run 9, lag 0.8 s): before the rule, the plain
+    turn's 3.8 m overshoot made the planner fly a 336 deg loop and a 333 deg loop back. A
+    two-turn plan turns at most half a turn more than the plain turn; here none lands, so
+    the plain turn is taken and the straight phase takes out its overshoot."""
+    model = TurnModel(MODEL.turn_rate_limit_radps, MODEL.turn_acceleration_limit_radps2, 0.1,
+                      10.35, -0.064, -0.219, 0.8)
+    leg = Leg(-20.0, 0.0, -20.0, -110.0)
+    plan = plan_turn(-16.9, 19.66, -1.6027, -0.0926, leg, model, 1.0, 90.0, -1.4145)
+    assert plan.kind == "C" and plan.sweeps[0][1] < math.radians(5.0)
+
+
 def test_no_plan_when_already_on_course():
     leg = Leg(0.0, 0.0, 100.0, 0.0)
     assert plan_turn(-5.0, 0.5, math.radians(0.5), 0.0, leg, MODEL, 1.0) is None
