@@ -125,16 +125,30 @@ class Battery:
         self.current_a, self.voltage_v = float(current), float(voltage)
         self.energy_j -= self.voltage_v * self.current_a * dt_s / self._eta
 
-    def integrate(self, torques_nm: np.ndarray, speeds_radps: np.ndarray, dt_s: float) -> None:
+    def integrate(self, torques, speeds, dt_s: float, torque_unit_nm: float = 1.0,
+                  speed_unit_radps: float = 1.0) -> None:
         """:meth:`step` over a block of plant steps at once (the energy does not act back on
         the flight, so a block of torques and speeds is integrated after it is flown):
 
             E <- E - (dt / eta_b) sum_k V_k I_k,
 
-        with ``current_a`` and ``voltage_v`` those of the last step."""
-        current, voltage = self.electric(torques_nm, speeds_radps)
-        self.energy_j -= float(np.dot(voltage, current)) * dt_s / self._eta
-        self.current_a, self.voltage_v = float(current[-1]), float(voltage[-1])
+        with ``current_a`` and ``voltage_v`` those of the last step. ``torques`` and
+        ``speeds`` are sequences of floats in units of ``torque_unit_nm`` and
+        ``speed_unit_radps`` (the plant passes JSBSim's readings as read, lb ft and rpm).
+        A plant block is about ten steps, where a Python loop costs a third of numpy's
+        array calls."""
+        i0, di_dtau, r1, v_per_radps = self._i0, self._di_dtau, self._r1, self._v_per_radps
+        energy = 0.0
+        current = voltage = 0.0
+        for torque, speed in zip(torques, speeds):
+            torque *= torque_unit_nm
+            if torque < 0.0:  # the windmilling propeller draws no current
+                torque = 0.0
+            current = i0 + di_dtau * torque
+            voltage = (speed * speed_unit_radps - r1 * torque) * v_per_radps
+            energy += voltage * current
+        self.energy_j -= energy * dt_s / self._eta
+        self.current_a, self.voltage_v = current, voltage
 
     @property
     def soc_pct(self) -> float:

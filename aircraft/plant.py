@@ -19,6 +19,7 @@ import math
 import tempfile
 from dataclasses import dataclass, field, fields
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -115,11 +116,13 @@ class PlantSettings:
         ModelScales(self.mass_scale, self.inertia_scale)  # validates the scales
 
 
-@dataclass(frozen=True, slots=True)
-class PlantState:
+class PlantState(NamedTuple):
     """The aircraft state in SI.  ``u, v, w`` are body-axis components of the velocity
     relative to the air (the paper's airspeed components); ``v_north/east/down`` is the
-    velocity over the ground; ``north_m, east_m`` are about the settings' origin."""
+    velocity over the ground; ``north_m, east_m`` are about the settings' origin.
+
+    Immutable, as a named tuple: read every 0.1 s of a flight, where a frozen dataclass's
+    29 guarded field writes cost 3.5 us against 0.6 us."""
 
     time_s: float
     u_mps: float
@@ -162,7 +165,7 @@ class PlantState:
         return np.array([self.v_mps, self.p_radps, self.r_radps, self.phi_rad])
 
     def as_dict(self) -> dict[str, float]:
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        return self._asdict()
 
 
 class PlantDivergence(RuntimeError):
@@ -231,8 +234,15 @@ class Plant:
         self._min_vt_fps = settings.limits.min_airspeed_mps * P.FT_PER_M
         self._steps = 0
         self._last_command: Command | None = None
-        self._torque_ftlb = np.empty(CHECK_EVERY_STEPS)  # per-step reads (:meth:`run`)
-        self._rpm = np.empty(CHECK_EVERY_STEPS)
+        self._torque_ftlb = [0.0] * CHECK_EVERY_STEPS  # per-step reads (:meth:`run`)
+        self._rpm = [0.0] * CHECK_EVERY_STEPS
+        # the property nodes read and written every step or command, looked up once
+        # (``fdm[name] = value`` looks the name up on every write: 0.5 us against 0.04 us)
+        nodes = fdm.get_property_manager()
+        self._set_commands = tuple(nodes.get_node(name).set_double_value for name in (
+            P.THROTTLE_CMD, P.ELEVATOR_CMD, P.AILERON_CMD))
+        self._read_torque_ftlb = nodes.get_node(P.PROP_TORQUE_FTLB).get_double_value
+        self._read_rpm = nodes.get_node(P.PROP_RPM).get_double_value
 
     def _start(self, settings: PlantSettings) -> None:
         """Trimmed start with the steady wind: ground velocity = air velocity + wind."""
@@ -274,11 +284,10 @@ class Plant:
 
     # --- stepping -------------------------------------------------------------------------
     def _apply(self, command) -> None:
-        fdm = self.fdm
-        throttle = min(max(float(command.throttle), 0.0), 1.0)
-        fdm[P.THROTTLE_CMD] = throttle
-        fdm[P.ELEVATOR_CMD] = float(command.elevator)
-        fdm[P.AILERON_CMD] = float(command.aileron)
+        set_throttle, set_elevator, set_aileron = self._set_commands
+        set_throttle(min(max(float(command.throttle), 0.0), 1.0))
+        set_elevator(float(command.elevator))
+        set_aileron(float(command.aileron))
 
     def run(self, command, steps: int = 1) -> None:
         """Hold ``command`` for ``steps`` plant steps of 0.01 s.
@@ -298,16 +307,20 @@ class Plant:
         self._apply(command)
         fdm, limits, battery = self.fdm, self._limits, self.battery
         torque, rpm = self._torque_ftlb, self._rpm
+        read_torque, read_rpm = self._read_torque_ftlb, self._read_rpm
         run = fdm.run
         left = steps
         while left > 0:
             chunk = min(left, CHECK_EVERY_STEPS)
             for i in range(chunk):
                 run()
-                torque[i] = fdm[P.PROP_TORQUE_FTLB]
-                rpm[i] = fdm[P.PROP_RPM]
-            battery.integrate(torque[:chunk] * -P.NM_PER_FTLB, rpm[:chunk] * P.RPM_TO_RADPS,
-                              self.dt_s)
+                torque[i] = read_torque()
+                rpm[i] = read_rpm()
+            if chunk < CHECK_EVERY_STEPS:
+                battery.integrate(torque[:chunk], rpm[:chunk], self.dt_s, -P.NM_PER_FTLB,
+                                  P.RPM_TO_RADPS)
+            else:
+                battery.integrate(torque, rpm, self.dt_s, -P.NM_PER_FTLB, P.RPM_TO_RADPS)
             left -= chunk
             self._steps += chunk
             alpha = fdm[P.ALPHA_RAD]

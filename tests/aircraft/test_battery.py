@@ -76,3 +76,12 @@ def test_block_integration_equals_step_by_step():
     assert abs(one.energy_j - block.energy_j) < 1e-9 * one.parameters.total_energy_j
     assert one.energy_j < one.parameters.total_energy_j
     assert (block.current_a, block.voltage_v) == pytest.approx((one.current_a, one.voltage_v))
+    # the plant's readings as JSBSim gives them: lb ft (the propeller's torque is negative
+    # while it draws power) and rpm
+    from aircraft import properties as P
+
+    raw = Battery()
+    raw.integrate([-t / P.NM_PER_FTLB for t in torques], [w / P.RPM_TO_RADPS for w in speeds],
+                  0.01, -P.NM_PER_FTLB, P.RPM_TO_RADPS)
+    assert raw.energy_j == pytest.approx(block.energy_j, rel=1e-12)
+    assert (raw.current_a, raw.voltage_v) == pytest.approx((block.current_a, block.voltage_v))
