@@ -10,6 +10,10 @@
   same number of times with a constant command and nothing else (no battery, no state
   reads, no divergence checks);
 * ``sil_over_bare``: the ratio of the two wall times, what the loop costs over JSBSim;
+* ``jsbsim_in_flight_over_bare``: the same flight once more with each ``fdm.run()`` timed,
+  their sum over the bare stepping's (both timed the same way): JSBSim's own step costs
+  more between the autopilot's and the guidance's Python (their data evict its caches), a
+  share of ``loop_without_autopilot_over_bare`` that no Python around the step removes;
 * optionally ``scaling``: a short campaign's wall time with 1 and 2 worker processes.
 
 The lead's ``scripts/benchmark.py`` calls this and prints the dict.
@@ -42,6 +46,58 @@ def bare_jsbsim_seconds(plant, steps: int) -> float:
     for _ in range(steps):
         run()
     return time.perf_counter() - start
+
+
+class _TimedFDM:
+    """``fdm`` with its ``run()`` timed (sum in :attr:`run_s`); everything else delegated."""
+
+    def __init__(self, fdm) -> None:
+        self._fdm, self.run_s = fdm, 0.0
+
+    def run(self):
+        start = time.perf_counter()
+        ok = self._fdm.run()
+        self.run_s += time.perf_counter() - start
+        return ok
+
+    def __getitem__(self, name):
+        return self._fdm[name]
+
+    def __setitem__(self, name, value):
+        self._fdm[name] = value
+
+    def __getattr__(self, name):
+        return getattr(self._fdm, name)
+
+
+def jsbsim_seconds_in_flight(settings, spec) -> tuple[float, float]:
+    """``(sum of the timed fdm.run() calls, plant steps)`` of one more flight of ``spec``."""
+    from aircraft.plant import Plant
+
+    from campaigns.sil import loop as sil
+
+    timed = []
+    original = Plant.__init__
+
+    def timed_init(plant, *args, **kwargs):
+        original(plant, *args, **kwargs)
+        plant.fdm = _TimedFDM(plant.fdm)
+        timed.append(plant.fdm)
+
+    Plant.__init__ = timed_init
+    try:
+        flight = sil.fly(settings, spec)
+    finally:
+        Plant.__init__ = original
+    return timed[0].run_s, float(flight.log["time_s"][-1])
+
+
+def _timed_bare_seconds(plant, steps: int) -> float:
+    """:func:`bare_jsbsim_seconds`, each call timed as in :func:`jsbsim_seconds_in_flight`."""
+    fdm = _TimedFDM(plant.fdm)
+    for _ in range(steps):
+        fdm.run()
+    return fdm.run_s
 
 
 def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s: float = 0.0,
@@ -94,6 +150,10 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
 
     plant = Plant(sil.plant_settings_for(settings, spec, sil.mission_for(settings.mission_path)))
     bare = bare_jsbsim_seconds(plant, steps)
+    in_flight_s, _ = jsbsim_seconds_in_flight(settings, spec)
+    timed_bare_s = _timed_bare_seconds(
+        Plant(sil.plant_settings_for(settings, spec, sil.mission_for(settings.mission_path))),
+        steps)
     result = {
         "scenario": sc.name,
         "controller": controller,
@@ -114,6 +174,7 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
         "bare_jsbsim_wall_s": bare,
         "bare_jsbsim_steps_per_s": steps / bare,
         "sil_over_bare": sil_wall / bare,
+        "jsbsim_in_flight_over_bare": in_flight_s / timed_bare_s,
         "mission_completed": bool(log["mission_done"][-1] > 0),
     }
     if scaling_runs > 0 and len(os.sched_getaffinity(0)) < 2:

@@ -40,7 +40,6 @@ __all__ = ["Flight", "fly", "time_cap_s", "plant_settings_for",
 
 
 
-_COL = {name: i for i, name in enumerate(COLUMNS)}
 
 # Per-process caches: a worker loads the mission and the offline design once, not per run.
 _MISSIONS: dict = {}
@@ -322,37 +321,33 @@ def fly(settings: CampaignSettings, spec: RunSpec, observer=None, navigator=None
                         "loop_steps": loop_steps.to_dict()})
 
 
+_NO_DX = (math.nan,) * 9                       # no autopilot step yet: no deviations
+_NO_QP = (-1, 0, 0, -1, 0, 0, NO_AUTOPILOT, NO_AUTOPILOT, math.nan, math.nan)
+
+
 def _log_row(row, s, ref, phi_ref, command, out, compute, solves, fallbacks, reached,
              wall) -> None:
-    """Fill one log row (order of :data:`COLUMNS`)."""
-    c = _COL
-    row[c["time_s"]] = s.time_s
-    row[c["north_m"]:c["beta_rad"] + 1] = (
-        s.north_m, s.east_m, s.h_m, s.lat_deg, s.lon_deg, s.airspeed_mps, s.v_north_mps,
-        s.v_east_mps, s.v_down_mps, s.u_mps, s.alpha_rad, s.theta_rad, s.q_radps, s.v_mps,
-        s.p_radps, s.r_radps, s.phi_rad, s.psi_rad, s.beta_rad)
-    row[c["u_ref_mps"]:c["phi_ref_rad"] + 1] = (ref.u_ref_mps, ref.h_ref_m, ref.psi_ref_rad,
-                                                phi_ref)
-    if out is not None:
-        row[c["du_mps"]:c["dh_m"] + 1] = out.longitudinal.dx
-        row[c["dv_mps"]:c["dphi_rad"] + 1] = out.lateral.dx
-    row[c["throttle_cmd"]:c["aileron_cmd"] + 1] = (command.throttle, command.elevator,
-                                                    command.aileron)
-    row[c["throttle"]:c["elevon_right"] + 1] = (s.throttle, s.elevon_left, s.elevon_right)
-    row[c["cte_m"]:c["mission_done"] + 1] = (ref.cross_track_m, ref.target, ref.leg,
-                                             int(ref.phase), reached, ref.done)
-    row[c["battery_soc_pct"]:c["battery_voltage_v"] + 1] = (
-        s.battery_soc_pct, s.battery_current_a, s.battery_voltage_v)
+    """Fill one log row (order of :data:`COLUMNS`), in one assignment of a tuple (a
+    length that does not match the columns raises)."""
     if out is not None:
         lon, lat = out.longitudinal, out.lateral
-        row[c["qp_long_status"]:c["qp_lat_solve_s"] + 1] = (
-            lon.status_code, lon.iterations, lon.solve_time_s,
-            lat.status_code, lat.iterations, lat.solve_time_s)
-        row[c["loop_long_kind"]] = kind_code(lon.fallback_kind)
-        row[c["loop_lat_kind"]] = kind_code(lat.fallback_kind)
-        row[c["loop_long_kappa"]] = getattr(lon, "kappa", 1.0)
-        row[c["loop_lat_kappa"]] = getattr(lat, "kappa", 1.0)
+        dx = (*lon.dx, *lat.dx)
+        qp = (lon.status_code, lon.iterations, lon.solve_time_s,
+              lat.status_code, lat.iterations, lat.solve_time_s,
+              kind_code(lon.fallback_kind), kind_code(lat.fallback_kind),
+              getattr(lon, "kappa", 1.0), getattr(lat, "kappa", 1.0))
     else:
-        row[c["qp_long_status"]:c["qp_lat_solve_s"] + 1] = (-1, 0, 0, -1, 0, 0)
-        row[c["loop_long_kind"]] = row[c["loop_lat_kind"]] = NO_AUTOPILOT
-    row[c["qp_solves"]:c["wall_s"] + 1] = (solves, fallbacks, compute, wall)
+        dx, qp = _NO_DX, _NO_QP
+    row[:] = (
+        s.time_s,
+        s.north_m, s.east_m, s.h_m, s.lat_deg, s.lon_deg, s.airspeed_mps, s.v_north_mps,
+        s.v_east_mps, s.v_down_mps, s.u_mps, s.alpha_rad, s.theta_rad, s.q_radps, s.v_mps,
+        s.p_radps, s.r_radps, s.phi_rad, s.psi_rad, s.beta_rad,
+        ref.u_ref_mps, ref.h_ref_m, ref.psi_ref_rad, phi_ref,
+        *dx,
+        command.throttle, command.elevator, command.aileron,
+        s.throttle, s.elevon_left, s.elevon_right,
+        ref.cross_track_m, ref.target, ref.leg, int(ref.phase), reached, ref.done,
+        s.battery_soc_pct, s.battery_current_a, s.battery_voltage_v,
+        *qp,
+        solves, fallbacks, compute, wall)
