@@ -3,7 +3,12 @@
 
     python scripts/design_smpc.py [--epsilon 0.05 --delta 1e-3 --horizon 15] [--settings f.toml]
                                   [--samples N] [--reduction compress|exact] [--noise-scale S]
-                                  [--cache-dir DIR] [--no-cache] --json
+                                  [--cache-dir DIR] [--no-cache] [--search-gain N] --json
+
+``--search-gain N`` adds, per loop, ``terminal_rpi.gain_search``: the smallest reach of the
+noise over the box (and of the inputs over their margins) that a direct search over every
+gain of K finds in N random restarts (:func:`smpc_autopilot.invariant.search_rpi_gain`,
+minutes per loop): above 1, no K found could hold a terminal set inside the box.
 
 Bad settings exit 2 with one line on stderr, nothing written.
 """
@@ -33,8 +38,13 @@ def main(argv=None) -> int:
     p.add_argument("--cache-dir", type=Path, default=None,
                    help="design cache (default: $MH850_CACHE_DIR or ~/.cache/mh850/smpc)")
     p.add_argument("--no-cache", action="store_true", help="recompute even if cached")
+    p.add_argument("--search-gain", type=int, default=0, metavar="N",
+                   help="search every gain of K for the smallest noise reach, N restarts")
     p.add_argument("--json", action="store_true", help="print the JSON record")
     args = p.parse_args(argv)
+    if args.search_gain < 0:
+        sys.stderr.write("design_smpc: --search-gain must be >= 0\n")
+        return 2
 
     from campaigns.config import SettingsError as FileError
     from campaigns.config import load_settings
@@ -79,6 +89,9 @@ def main(argv=None) -> int:
     for name in ("longitudinal", "lateral"):
         # why recursive feasibility cannot be certified with this K, W and box (if it can't)
         record[name]["terminal_rpi"] = terminal_rpi_obstruction(getattr(design, name))
+        if args.search_gain:
+            record[name]["terminal_rpi"]["gain_search"] = _gain_search(
+                getattr(design, name), args.search_gain)
     for name in ("longitudinal", "lateral"):
         if not record[name]["feasible_at_trim"]:
             sys.stderr.write(f"design_smpc: warning: {name} QP is infeasible at trim (the sampled "
@@ -93,6 +106,21 @@ def main(argv=None) -> int:
                   f"rho_max={s['spectral_radius_max']:.4f} feasible_at_trim={s['feasible_at_trim']}")
         print(f"cache: {record['cache']} ({'hit' if design.cache_hit else 'computed'}, {wall:.2f} s)")
     return 0
+
+
+def _gain_search(loop, restarts: int, max_iterations: int = 1500) -> dict:
+    """The design's K and the best gain found against the noise's reach over the box."""
+    import numpy as np
+
+    from smpc_autopilot.invariant import rpi_reach_over_box, search_rpi_gain
+
+    noise = loop.info["noise_halfwidth_used"]
+    margin = np.minimum(loop.u_max - loop.u_trim, loop.u_trim - loop.u_min)
+    args = (loop.A_grid, loop.B_grid, noise, loop.state_box, margin)
+    K, reach = search_rpi_gain(loop.K, *args, restarts=restarts, seed=0,
+                               max_iterations=max_iterations)
+    return {"reach_of_design_K": rpi_reach_over_box(loop.K, *args), "best_reach": reach,
+            "best_K": np.asarray(K).tolist(), "restarts": restarts}
 
 
 if __name__ == "__main__":

@@ -29,7 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linprog
 
-__all__ = ["InvariantSet", "maximal_rpi", "minimal_rpi_extent", "terminal_rpi_obstruction"]
+__all__ = ["InvariantSet", "maximal_rpi", "minimal_rpi_extent", "rpi_reach_over_box",
+           "search_rpi_gain", "terminal_rpi_obstruction"]
 
 
 @dataclass(frozen=True)
@@ -191,3 +192,58 @@ def terminal_rpi_obstruction(loop) -> dict:
     ratio = extent / box
     return {"minimal_rpi_over_box": dict(zip(loop.states, (float(v) for v in ratio))),
             "possible": bool(np.all(ratio <= 1.0))}
+
+
+#: Closed loops with a spectral radius above this count as not contained (their minimal RPI
+#: set is huge or unbounded); :func:`rpi_reach_over_box` stops its series after
+#: ``_REACH_TERMS`` terms (0.995^400 = 0.13: a lower bound of the reach, tight well below).
+_REACH_RHO = 0.995
+_REACH_TERMS = 400
+
+
+def rpi_reach_over_box(K, A_grid, B_grid, noise, box, input_margin) -> float:
+    """How far ``u = K dx`` is from holding the noise inside the box and the inputs inside
+    their margins: the largest, over the states and the grid models, of the minimal-RPI
+    half-width over the box half-width (:func:`minimal_rpi_extent`, each model fixed), and
+    over the inputs of ``|K| r / margin`` (the input's reach over the largest of those
+    sets). At most 1 is necessary for any terminal set invariant under K inside the box
+    and input limits; ``inf`` when a closed loop's spectral radius is above 0.995."""
+    K = np.asarray(K, float)
+    noise, box = np.asarray(noise, float), np.asarray(box, float)
+    acl = np.asarray(A_grid, float) + np.asarray(B_grid, float) @ K    # (models, n, n)
+    if np.max(np.abs(np.linalg.eigvals(acl))) > _REACH_RHO:
+        return float("inf")
+    # minimal_rpi_extent for every model at once: sum_k |Acl^k| d
+    power = np.broadcast_to(np.eye(len(noise)), acl.shape).copy()
+    extents = np.zeros((len(acl), len(noise)))
+    for _ in range(_REACH_TERMS):
+        extents += np.abs(power) @ noise
+        power = acl @ power
+    reach = np.max(extents, axis=0)
+    return float(max(np.max(reach / box), np.max(np.abs(K) @ reach / np.asarray(input_margin))))
+
+
+def search_rpi_gain(K0, A_grid, B_grid, noise, box, input_margin, restarts: int = 10,
+                    seed: int = 0, max_iterations: int = 1500) -> tuple[np.ndarray, float]:
+    """The gain with the smallest :func:`rpi_reach_over_box` found by Nelder-Mead from
+    ``K0`` and from ``restarts`` random perturbations of the best so far (each gain times
+    ``1 + 0.7 N(0, 1)``, seeded), each at most ``max_iterations`` long: ``(K, reach)``. A local search: a reach above 1 says no
+    gain was found, not that none exists."""
+    from scipy.optimize import minimize
+
+    K0 = np.asarray(K0, float)
+    rng = np.random.default_rng(seed)
+
+    def reach(k):
+        value = rpi_reach_over_box(k.reshape(K0.shape), A_grid, B_grid, noise, box,
+                                   input_margin)
+        return value if np.isfinite(value) else 1e3
+
+    best_k, best = K0.ravel(), reach(K0.ravel())
+    for trial in range(restarts + 1):
+        start = best_k * (1.0 + 0.7 * rng.standard_normal(best_k.size)) if trial else best_k
+        result = minimize(reach, start, method="Nelder-Mead",
+                          options={"maxiter": max_iterations, "xatol": 1e-5, "fatol": 1e-5})
+        if result.fun < best:
+            best_k, best = result.x, float(result.fun)
+    return best_k.reshape(K0.shape), best

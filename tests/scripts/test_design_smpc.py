@@ -17,6 +17,7 @@ def run(*args, cwd):
     (("--epsilon", "1.5"), "epsilon"), (("--epsilon", "0"), "epsilon"),
     (("--horizon", "0"), "horizon_steps"), (("--horizon", "x"), "horizon"),
     (("--delta", "-1"), "delta"), (("--reduction", "magic"), "reduction"),
+    (("--search-gain", "-1"), "search-gain"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, args, word):
     r = run(*args, "--cache-dir", str(tmp_path / "c"), cwd=tmp_path)
@@ -51,3 +52,13 @@ def test_json_record_and_cache_hit(tmp_path):
     assert d2["cache_hit"] and d2["cache"] == d1["cache"]
     # read, not recomputed: the same design to the bit
     assert d2["longitudinal"]["K"] == d1["longitudinal"]["K"]
+
+
+def test_gain_search_never_reports_worse_than_the_design_gain(small_design):
+    """``--search-gain``: the search starts at the design's K, so its best reach is at most
+    that K's, and the best K is a gain of the loop's shape."""
+    import design_smpc
+
+    found = design_smpc._gain_search(small_design.lateral, 1, max_iterations=60)
+    assert found["best_reach"] <= found["reach_of_design_K"]
+    assert len(found["best_K"]) == 1 and len(found["best_K"][0]) == 4
