@@ -71,7 +71,8 @@ class _TimedFDM:
 
 
 def jsbsim_seconds_in_flight(settings, spec) -> tuple[float, float]:
-    """``(sum of the timed fdm.run() calls, plant steps)`` of one more flight of ``spec``."""
+    """``(sum of the timed fdm.run() calls, simulated seconds)`` of one more flight of
+    ``spec``."""
     from aircraft.plant import Plant
 
     from campaigns.sil import loop as sil

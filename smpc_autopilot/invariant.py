@@ -203,24 +203,34 @@ _REACH_TERMS = 400
 
 def rpi_reach_over_box(K, A_grid, B_grid, noise, box, input_margin) -> float:
     """How far ``u = K dx`` is from holding the noise inside the box and the inputs inside
-    their margins: the largest, over the states and the grid models, of the minimal-RPI
-    half-width over the box half-width (:func:`minimal_rpi_extent`, each model fixed), and
-    over the inputs of ``|K| r / margin`` (the input's reach over the largest of those
-    sets). At most 1 is necessary for any terminal set invariant under K inside the box
-    and input limits; ``inf`` when a closed loop's spectral radius is above 0.995."""
+    their margins: the largest, over the grid models (each held fixed), of the minimal-RPI
+    set's half-width over the box half-width per state (:func:`minimal_rpi_extent`) and of
+    the input's reach over that set over its margin per input,
+
+    .. math::
+
+        \\max_g \\sum_{k \\ge 0} |e_j' K A_{cl,g}^k|\\, d \\,/\\, m_j
+
+    (the support of ``K F`` in each input's direction). Every RPI set contains each model's
+    minimal one, so at most 1 is necessary for any terminal set invariant under K inside the
+    box and the input limits; ``inf`` when a closed loop's spectral radius is above 0.995.
+    The series is cut after 400 terms (a lower bound, tight unless the spectral radius is
+    near that cut)."""
     K = np.asarray(K, float)
     noise, box = np.asarray(noise, float), np.asarray(box, float)
     acl = np.asarray(A_grid, float) + np.asarray(B_grid, float) @ K    # (models, n, n)
     if np.max(np.abs(np.linalg.eigvals(acl))) > _REACH_RHO:
         return float("inf")
-    # minimal_rpi_extent for every model at once: sum_k |Acl^k| d
+    # minimal_rpi_extent for every model at once, sum_k |Acl^k| d, and the inputs' reach
     power = np.broadcast_to(np.eye(len(noise)), acl.shape).copy()
     extents = np.zeros((len(acl), len(noise)))
+    input_extents = np.zeros((len(acl), K.shape[0]))
     for _ in range(_REACH_TERMS):
         extents += np.abs(power) @ noise
+        input_extents += np.abs(K @ power) @ noise
         power = acl @ power
-    reach = np.max(extents, axis=0)
-    return float(max(np.max(reach / box), np.max(np.abs(K) @ reach / np.asarray(input_margin))))
+    return float(max(np.max(extents / box),
+                     np.max(input_extents / np.asarray(input_margin, float))))
 
 
 def search_rpi_gain(K0, A_grid, B_grid, noise, box, input_margin, restarts: int = 10,

@@ -86,3 +86,18 @@ def test_the_gain_search_finds_the_deadbeat_gain_of_a_scalar_family():
     assert rpi_reach_over_box([[0.5]], A, B, [0.1], [1.0], [10.0]) == float("inf")
     _, starved = search_rpi_gain([[-0.3]], A, B, [0.1], [1.0], [0.05], restarts=2, seed=1)
     assert starved > 1.0
+
+
+def test_the_input_reach_is_the_support_of_k_over_the_minimal_set():
+    """x+ = [[0.5, 0], [0.5, 0]] x + (w, 0): the minimal RPI set's points are
+    (w0 + 0.5 w1 + 0.25 w2 + ..., 0.5 w1 + 0.25 w2 + ...), half-widths (2, 1); K = [1, -1]
+    maps them to w0, so the input's reach is 1, not |K| (2, 1) = 3 (B = 0 keeps K out of the
+    closed loop)."""
+    from smpc_autopilot.invariant import rpi_reach_over_box
+
+    A = np.array([[[0.5, 0.0], [0.5, 0.0]]])
+    B = np.zeros((1, 2, 1))
+    assert rpi_reach_over_box([[1.0, -1.0]], A, B, [1.0, 0.0], [100.0, 100.0],
+                              [1.0]) == pytest.approx(1.0, rel=1e-9)
+    assert rpi_reach_over_box([[0.0, 0.0]], A, B, [1.0, 0.0], [1.0, 4.0],
+                              [1.0]) == pytest.approx(2.0, rel=1e-9)
