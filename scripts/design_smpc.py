@@ -8,7 +8,9 @@
 ``--search-gain N`` adds, per loop, ``terminal_rpi.gain_search``: the smallest reach of the
 noise over the box (and of the inputs over their margins) that a direct search over every
 gain of K finds in N random restarts (:func:`smpc_autopilot.invariant.search_rpi_gain`,
-minutes per loop): above 1, no K found could hold a terminal set inside the box.
+about 20 minutes with the check below): above 1, no K found could hold a terminal set inside the box; at most
+1, ``maximal_rpi_with_best_K`` says whether that K's maximal RPI set under switching grid
+models is empty (it can be: the search's condition is necessary, not sufficient).
 
 Bad settings exit 2 with one line on stderr, nothing written.
 """
@@ -119,8 +121,23 @@ def _gain_search(loop, restarts: int, max_iterations: int = 1500) -> dict:
     args = (loop.A_grid, loop.B_grid, noise, loop.state_box, margin)
     K, reach = search_rpi_gain(loop.K, *args, restarts=restarts, seed=0,
                                max_iterations=max_iterations)
-    return {"reach_of_design_K": rpi_reach_over_box(loop.K, *args), "best_reach": reach,
-            "best_K": np.asarray(K).tolist(), "restarts": restarts}
+    found = {"reach_of_design_K": rpi_reach_over_box(loop.K, *args), "best_reach": reach,
+             "best_K": np.asarray(K).tolist(), "restarts": restarts}
+    if reach <= 1.0:
+        # necessary, not sufficient: is the maximal RPI set under switching models nonempty
+        # inside the box and the input limits with that K?
+        from smpc_autopilot.invariant import maximal_rpi
+
+        n = len(loop.state_box)
+        box = np.asarray(loop.state_box, float)
+        H = np.vstack([np.eye(n), -np.eye(n), K, -K])
+        h = np.concatenate([box, box, loop.u_max - loop.u_trim, loop.u_trim - loop.u_min])
+        acl = np.asarray(loop.A_grid, float) + np.asarray(loop.B_grid, float) @ K
+        invariant = maximal_rpi(acl, H, h, np.asarray(noise, float), box, max_steps=50)
+        found["maximal_rpi_with_best_K"] = {"converged": invariant.converged,
+                                            "empty": invariant.empty,
+                                            "steps": invariant.steps}
+    return found
 
 
 if __name__ == "__main__":

@@ -62,3 +62,23 @@ def test_gain_search_never_reports_worse_than_the_design_gain(small_design):
     found = design_smpc._gain_search(small_design.lateral, 1, max_iterations=60)
     assert found["best_reach"] <= found["reach_of_design_K"]
     assert len(found["best_K"]) == 1 and len(found["best_K"][0]) == 4
+
+
+def test_gain_search_checks_the_switching_invariant_set_when_the_reach_fits():
+    """A scalar family x+ = a x + u + w, a in {0.8, 1.0}: the search reaches 0.1 / 0.9 of
+    the box, and with K = -0.9 the maximal RPI set under switching is the interval
+    |x| <= 1 itself, nonempty."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    import design_smpc
+
+    loop = SimpleNamespace(A_grid=np.array([[[0.8]], [[1.0]]]), B_grid=np.ones((2, 1, 1)),
+                           K=np.array([[-0.3]]), info={"noise_halfwidth_used": [0.1]},
+                           state_box=np.array([1.0]), u_min=np.array([-10.0]),
+                           u_max=np.array([10.0]), u_trim=np.array([0.0]))
+    found = design_smpc._gain_search(loop, 2)
+    assert found["best_reach"] == pytest.approx(0.1 / 0.9, rel=1e-3)
+    assert found["maximal_rpi_with_best_K"] == {"converged": True, "empty": False,
+                                                "steps": found["maximal_rpi_with_best_K"]["steps"]}
