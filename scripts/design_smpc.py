@@ -7,10 +7,11 @@
 
 ``--search-gain N`` adds, per loop, ``terminal_rpi.gain_search``: the smallest reach of the
 noise over the box (and of the inputs over their margins) that a direct search over every
-gain of K finds in N random restarts (:func:`smpc_autopilot.invariant.search_rpi_gain`,
-about 20 minutes with the check below): above 1, no K found could hold a terminal set inside the box; at most
-1, ``maximal_rpi_with_best_K`` says whether that K's maximal RPI set under switching grid
-models is empty (it can be: the search's condition is necessary, not sufficient).
+gain of K finds in N random restarts (:func:`smpc_autopilot.invariant.search_rpi_gain`;
+about 20 minutes with the check below). Above 1, no K found could hold a terminal set
+inside the box; at most 1, ``maximal_rpi_with_best_K`` says whether that K's maximal RPI
+set under switching grid models is empty (it can be: the search's condition is necessary,
+not sufficient).
 
 Bad settings exit 2 with one line on stderr, nothing written.
 """
