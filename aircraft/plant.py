@@ -316,11 +316,8 @@ class Plant:
                 run()
                 torque[i] = read_torque()
                 rpm[i] = read_rpm()
-            if chunk < CHECK_EVERY_STEPS:
-                battery.integrate(torque[:chunk], rpm[:chunk], self.dt_s, -P.NM_PER_FTLB,
-                                  P.RPM_TO_RADPS)
-            else:
-                battery.integrate(torque, rpm, self.dt_s, -P.NM_PER_FTLB, P.RPM_TO_RADPS)
+            battery.integrate(torque[:chunk], rpm[:chunk], self.dt_s, -P.NM_PER_FTLB,
+                              P.RPM_TO_RADPS)
             left -= chunk
             self._steps += chunk
             alpha = fdm[P.ALPHA_RAD]

@@ -149,12 +149,10 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
     if per_step.size == 0:
         per_step = np.array([np.nan])
 
-    plant = Plant(sil.plant_settings_for(settings, spec, sil.mission_for(settings.mission_path)))
-    bare = bare_jsbsim_seconds(plant, steps)
+    plant_settings = sil.plant_settings_for(settings, spec, sil.mission_for(settings.mission_path))
+    bare = bare_jsbsim_seconds(Plant(plant_settings), steps)
     in_flight_s, _ = jsbsim_seconds_in_flight(settings, spec)
-    timed_bare_s = _timed_bare_seconds(
-        Plant(sil.plant_settings_for(settings, spec, sil.mission_for(settings.mission_path))),
-        steps)
+    timed_bare_s = _timed_bare_seconds(Plant(plant_settings), steps)
     result = {
         "scenario": sc.name,
         "controller": controller,

@@ -237,8 +237,8 @@ def search_rpi_gain(K0, A_grid, B_grid, noise, box, input_margin, restarts: int 
                     seed: int = 0, max_iterations: int = 1500) -> tuple[np.ndarray, float]:
     """The gain with the smallest :func:`rpi_reach_over_box` found by Nelder-Mead from
     ``K0`` and from ``restarts`` random perturbations of the best so far (each gain times
-    ``1 + 0.7 N(0, 1)``, seeded), each at most ``max_iterations`` long: ``(K, reach)``. A local search: a reach above 1 says no
-    gain was found, not that none exists."""
+    ``1 + 0.7 N(0, 1)``, seeded), each at most ``max_iterations`` long: ``(K, reach)``.
+    A local search: a reach above 1 says no gain was found, not that none exists."""
     from scipy.optimize import minimize
 
     K0 = np.asarray(K0, float)
