@@ -26,7 +26,8 @@ from campaigns.records import COMPLETED, FAILED, RunRecord, completed_indices, r
 from campaigns.records import write_summary
 from campaigns.settings import CampaignSettings
 
-__all__ = ["TelemetryRequest", "RunOutcome", "execute_run", "run_campaign", "CampaignResult"]
+__all__ = ["TelemetryRequest", "RunOutcome", "execute_run", "longest_first", "run_campaign",
+           "CampaignResult"]
 
 
 @dataclass(frozen=True)
@@ -172,6 +173,20 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
+def longest_first(specs) -> list:
+    """The runs in the order a pool should start them: the slowest aircraft first.
+
+    Greedy list scheduling in order of decreasing cost (Graham's LPT rule, Graham 1969)
+    ends a pool's last run soon after the others; in index order the slowest run drawn last
+    leaves one worker flying it alone. A run's wall time grows as its speed factor falls
+    (a longer mission at a lower airspeed, and more of it on the QP: on seed 2468 the
+    correlation of wall time with ``1 / speed_scale`` is 0.94 / 0.83 / 0.94 for landslide,
+    paddy and urban), so ``speed_scale`` ascending stands in for decreasing cost; ties keep
+    index order. Replaying those three campaigns' measured run times on two workers, index
+    order ends at 1.89-1.92 x the one-worker time, this order at 1.96-1.99 x."""
+    return sorted(specs, key=lambda spec: (spec.speed_scale, spec.index))
+
+
 def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: int = 0,
                  dask_client=None, telemetry: TelemetryRequest | None = None,
                  progress_stream=None, autopilot_for=None) -> CampaignResult:
@@ -214,6 +229,7 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
 
             shipped = (None if design is None
                        else dask_client.scatter(design, broadcast=True, hash=False))
+            todo = longest_first(todo)
             futures = dask_client.map(execute_run, [settings] * len(todo), todo,
                                       [telemetry] * len(todo), [shipped] * len(todo),
                                       [autopilot_for] * len(todo), pure=False)
@@ -225,6 +241,7 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
                     settings, spec, telemetry, autopilot_for=autopilot_for)))
         else:
             n = min(workers or default_workers(), len(todo))
+            todo = longest_first(todo)
             # each worker starts with the main process's design (sil is imported: todo)
             with ProcessPoolExecutor(max_workers=n, initializer=sil.install_design,
                                      initargs=(settings, design)) as pool:

@@ -103,7 +103,7 @@ def _timed_bare_seconds(plant, steps: int) -> float:
 
 def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s: float = 0.0,
                    seed: int = 0, scaling_runs: int = 0,
-                   scaling_sim_time_s: float = 120.0) -> dict:
+                   scaling_sim_time_s: float = 120.0, scaling_repeats: int = 3) -> dict:
     """Measure the SIL loop (see the module docstring); returns a JSON-able dict.
 
     Parameters
@@ -118,7 +118,8 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
         Campaign seed whose run 0 gives the wind direction's turbulence seed.
     scaling_runs : int
         If > 0, also time a campaign of this many runs of ``scaling_sim_time_s`` each with
-        1 and with 2 worker processes.
+        1 and with 2 worker processes: ``scaling_repeats`` pairs, one after the other; the
+        pair with the median ratio is reported, and every pair's ratio beside it.
     """
     from aircraft.plant import Plant
 
@@ -184,13 +185,20 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
         from campaigns.runner import run_campaign
 
         campaign = replace(settings, runs=scaling_runs, max_sim_time_s=scaling_sim_time_s)
-        walls = {}
-        for workers in (1, 2):
-            with tempfile.TemporaryDirectory(prefix="mh850-bench-") as tmp:
-                t0 = time.perf_counter()
-                run_campaign(campaign, tmp, workers=workers, progress_stream=io.StringIO())
-                walls[workers] = time.perf_counter() - t0
+        walls = {1: [], 2: []}
+        # interleaved pairs: a neighbour's load on this shared machine during one campaign
+        # then shifts one pair's ratio, not the median
+        for _ in range(scaling_repeats):
+            for workers in (1, 2):
+                with tempfile.TemporaryDirectory(prefix="mh850-bench-") as tmp:
+                    t0 = time.perf_counter()
+                    run_campaign(campaign, tmp, workers=workers, progress_stream=io.StringIO())
+                    walls[workers].append(time.perf_counter() - t0)
+        ratios = [one / two for one, two in zip(walls[1], walls[2])]
+        pick = int(np.argsort(ratios)[len(ratios) // 2])   # the pair with the median ratio
         result["scaling"] = {"runs": scaling_runs, "sim_time_s_per_run": scaling_sim_time_s,
-                             "wall_s_1_worker": walls[1], "wall_s_2_workers": walls[2],
-                             "speedup_2_workers": walls[1] / walls[2]}
+                             "wall_s_1_worker": walls[1][pick],
+                             "wall_s_2_workers": walls[2][pick],
+                             "speedup_2_workers": ratios[pick],
+                             "speedup_2_workers_each_pair": ratios}
     return result

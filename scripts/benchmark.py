@@ -33,7 +33,8 @@ def _section(name: str, args) -> dict:
         return run_benchmarks()
     from bench_sil import run_benchmarks
     return run_benchmarks(sim_time_s=args.sil_sim_time, scaling_runs=args.scaling_runs,
-                          scaling_sim_time_s=args.scaling_sim_time)
+                          scaling_sim_time_s=args.scaling_sim_time,
+                          scaling_repeats=args.scaling_repeats)
 
 
 def _print(name: str, result: dict, indent: str = "  ") -> None:
@@ -58,12 +59,17 @@ def main(argv: list[str] | None = None) -> int:
                         help="runs of the 1-against-2-workers campaign (20; 0 = skip it)")
     parser.add_argument("--scaling-sim-time", type=float, default=60.0,
                         help="simulated seconds per run of that campaign (60)")
+    parser.add_argument("--scaling-repeats", type=int, default=3,
+                        help="pairs of 1- and 2-worker campaigns; the median pair's ratio is "
+                             "reported (3)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     if args.steps < 100:
         parser.error("--steps must be at least 100")
     if args.scaling_runs < 0 or args.scaling_runs == 1:
         parser.error("--scaling-runs must be 0 or at least 2")
+    if args.scaling_repeats < 1:
+        parser.error("--scaling-repeats must be at least 1")
     if args.scaling_sim_time <= 0:
         parser.error("--scaling-sim-time must be positive")
     results = {}

@@ -96,3 +96,60 @@ def test_fixed_wind_draws_everything_else_as_the_symmetric_draw():
     for a, b, c in zip(fixed, symmetric, calm):
         for name in ("seed", "mass_scale", "speed_scale", "inertia_scale", "turbulence_seed"):
             assert getattr(a, name) == getattr(b, name) == getattr(c, name)
+
+
+def test_longest_first_orders_by_speed_factor_ascending_ties_by_index():
+    from dataclasses import replace
+
+    from campaigns.runner import longest_first
+
+    specs = list(draw_runs(_settings(seed=3, runs=12)))
+    specs[7] = replace(specs[7], speed_scale=specs[2].speed_scale)  # a tie
+    ordered = longest_first(specs)
+    assert sorted(s.index for s in ordered) == list(range(12))
+    keys = [(s.speed_scale, s.index) for s in ordered]
+    assert keys == sorted(keys)
+    assert ordered.index(specs[2]) < ordered.index(specs[7])
+    assert [s.index for s in ordered] != list(range(12))  # the draw is not already sorted
+
+
+def test_a_pool_starts_the_slowest_aircraft_first(monkeypatch, tmp_path):
+    """run_campaign hands its pool the runs in longest_first order, and the summary still
+    lists them by index."""
+    import io
+    import json
+    from concurrent.futures import Future
+
+    from campaigns import runner
+    from campaigns.records import FAILED, RunRecord
+    from campaigns.sil import loop as sil
+
+    submitted = []
+
+    class InlinePool:
+        def __init__(self, max_workers, initializer=None, initargs=()):
+            pass
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def submit(self, fn, settings, spec, telemetry, autopilot_for=None):
+            submitted.append(spec.index)
+            future = Future()
+            future.set_result(runner.RunOutcome(
+                RunRecord(spec, FAILED, "not flown", extra={"loop_steps": None}), None))
+            return future
+
+    monkeypatch.setattr(sil, "prepare", lambda settings: None)
+    monkeypatch.setattr(runner, "ProcessPoolExecutor", InlinePool)
+    settings = _settings(seed=11, runs=8, scenario="landslide",
+                         mission_path="campaigns/landslide.plan")
+    runner.run_campaign(settings, tmp_path, workers=2, progress_stream=io.StringIO())
+    specs = draw_runs(settings)
+    assert submitted == [s.index for s in runner.longest_first(specs)]
+    assert submitted != sorted(submitted)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert [r["index"] for r in summary["runs"]] == list(range(8))

@@ -1,4 +1,4 @@
-"""scripts/trim.py and scripts/linearize.py as a user runs them."""
+"""scripts/trim.py and scripts/linearize.py as a user runs them (and benchmark.py's options)."""
 
 import json
 import subprocess
@@ -50,6 +50,7 @@ def test_linearize_json():
     ("trim.py", ["--airspeed", "40"], "no wings-level trim"),
     ("linearize.py", ["--speed-scale", "0"], "--speed-scale"),
     ("linearize.py", ["--inertia-scale", "abc"], "expected a number"),
+    ("benchmark.py", ["--scaling-repeats", "0"], "--scaling-repeats"),
 ])
 def test_bad_options_exit_2_with_one_line(script, args, words):
     out = run(script, *args)
