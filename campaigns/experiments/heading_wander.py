@@ -1,0 +1,156 @@
+"""Where a campaign's heading wander on the straights comes from.
+
+:mod:`campaigns.metrics` counts the heading change flown on straight legs,
+``straight_heading_wander_turns``: the total variation of the 1 s means of the heading
+``psi`` between straight window pairs, in full turns. This module splits it, per completed
+run of a campaign folder, into what the guidance asked for and what the aircraft added:
+
+* ``heading_turns``: that wander (the metric itself, recomputed from the log);
+* ``reference_turns``: the same sum over the heading reference ``psi_ref`` the guidance gave
+  (its cross-track corrections and wind triangle);
+* ``course_turns``: over the ground course ``chi = atan2(v_E, v_N)``, the direction the
+  aircraft actually moved;
+* ``above_cutoff_share``: the share of ``heading_turns`` that goes when ``psi`` is first
+  low-passed at ``cutoff_hz`` (second-order Butterworth, forward and backward, each
+  straight segment on its own so a turn does not leak into it):
+  ``1 - TV(psi_lowpassed) / TV(psi)``. A 1 s mean keeps about 70 % of a 0.4 Hz swing's
+  amplitude (``sinc(f T)``), so a lateral mode at a few tenths of a hertz passes the metric;
+* ``lateral_peak_hz``: the frequency of the largest peak above 0.1 Hz of the yaw rate
+  ``r``'s power spectrum on the straights (Welch, 25.6 s segments, averaged over the
+  straight segments that long): the closed loop's Dutch-roll frequency, where the gusts
+  excite it;
+* ``straight_s`` and ``speed_scale``: the time on straight window pairs and the run's drawn
+  speed factor (slower aircraft fly longer, at a lower Dutch-roll frequency that 1 s means
+  damp less).
+
+Per campaign: the medians, and the Pearson correlation of the heading wander per straight
+hour with ``1 / speed_scale``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from campaigns.experiments.violations import CampaignRuns
+from campaigns.metrics import (STRAIGHT_PHASE, _straight_window_pairs,
+                              straight_heading_wander_turns)
+
+__all__ = ["RunWander", "CampaignWander", "run_wander", "campaign_wander", "straight_segments"]
+
+#: Samples per second of the campaign logs.
+LOG_RATE_HZ = 10.0
+#: Welch segment length of the yaw-rate spectrum, samples (25.6 s at 10 Hz).
+SPECTRUM_SEGMENT = 256
+
+
+@dataclass(frozen=True)
+class RunWander:
+    """One run's split (module docstring); NaN where a run has too little straight flight."""
+
+    index: int
+    speed_scale: float
+    straight_s: float
+    heading_turns: float
+    reference_turns: float
+    course_turns: float
+    above_cutoff_share: float
+    lateral_peak_hz: float
+
+
+@dataclass(frozen=True)
+class CampaignWander:
+    """A campaign's runs and their medians (module docstring)."""
+
+    scenario: str | None
+    cutoff_hz: float
+    runs: list
+    median: dict
+    wander_rate_vs_inverse_speed_correlation: float
+
+    def to_dict(self) -> dict:
+        return {"scenario": self.scenario, "cutoff_hz": self.cutoff_hz,
+                "runs": [asdict(r) for r in self.runs], "median": self.median,
+                "wander_rate_vs_inverse_speed_correlation":
+                    self.wander_rate_vs_inverse_speed_correlation}
+
+
+def straight_segments(phase: np.ndarray, min_samples: int) -> list[tuple[int, int]]:
+    """``[start, end)`` index ranges of the runs of ``phase == STRAIGHT_PHASE`` that are at
+    least ``min_samples`` long."""
+    on = np.concatenate([[0], (np.asarray(phase) == STRAIGHT_PHASE).astype(int), [0]])
+    edges = np.flatnonzero(np.diff(on))
+    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2]) if b - a >= min_samples]
+
+
+def _lowpassed_on_straights(psi: np.ndarray, phase: np.ndarray, cutoff_hz: float) -> np.ndarray:
+    """``psi`` (unwrapped) with each straight segment low-passed on its own; the rest as it
+    is. Segments too short for the filter's padding are left as they are."""
+    from scipy.signal import butter, filtfilt
+
+    b, a = butter(2, cutoff_hz / (0.5 * LOG_RATE_HZ))
+    pad = 3 * max(len(a), len(b))
+    out = psi.copy()
+    for start, end in straight_segments(phase, pad + 1):
+        out[start:end] = filtfilt(b, a, psi[start:end])
+    return out
+
+
+def _peak_hz(r: np.ndarray, phase: np.ndarray) -> float:
+    from scipy.signal import welch
+
+    spectra = []
+    for start, end in straight_segments(phase, SPECTRUM_SEGMENT):
+        freq, power = welch(r[start:end], fs=LOG_RATE_HZ, nperseg=SPECTRUM_SEGMENT,
+                            detrend="linear")
+        spectra.append(power)
+    if not spectra:
+        return math.nan
+    power = np.mean(spectra, axis=0)
+    above = freq > 0.1
+    return float(freq[above][np.argmax(power[above])])
+
+
+def run_wander(log, index: int, speed_scale: float, cutoff_hz: float = 0.3) -> RunWander:
+    """The split of one run's straight-leg heading wander (module docstring)."""
+    phase = log["phase"]
+    psi = np.unwrap(np.asarray(log["psi_rad"], float))
+    heading = straight_heading_wander_turns(psi, phase)
+    course = np.arctan2(log["v_east_mps"], log["v_north_mps"])
+    low = straight_heading_wander_turns(_lowpassed_on_straights(psi, phase, cutoff_hz), phase)
+    windows = len(phase) // int(LOG_RATE_HZ)
+    pairs = (int(np.sum(_straight_window_pairs(phase, windows, int(LOG_RATE_HZ))))
+             if windows > 1 else 0)
+    return RunWander(
+        index=index, speed_scale=float(speed_scale), straight_s=float(pairs),
+        heading_turns=heading,
+        reference_turns=straight_heading_wander_turns(log["psi_ref_rad"], phase),
+        course_turns=straight_heading_wander_turns(course, phase),
+        above_cutoff_share=(1.0 - low / heading) if heading > 0 else math.nan,
+        lateral_peak_hz=_peak_hz(np.asarray(log["r_radps"], float), phase))
+
+
+def campaign_wander(runs: CampaignRuns, cutoff_hz: float = 0.3) -> CampaignWander:
+    """:func:`run_wander` of every completed run of ``runs``, their medians and the
+    correlation of the wander rate with ``1 / speed_scale``."""
+    if not 0.0 < cutoff_hz < 0.5 * LOG_RATE_HZ:
+        raise ValueError(f"cutoff_hz: expected 0 < value < {0.5 * LOG_RATE_HZ:g}, "
+                         f"got {cutoff_hz!r}")
+    rows = [run_wander(log, int(rec["index"]), float(rec["speed_scale"]), cutoff_hz)
+            for rec, log in zip(runs.records, runs.logs)]
+    fields = ("speed_scale", "straight_s", "heading_turns", "reference_turns", "course_turns",
+              "above_cutoff_share", "lateral_peak_hz")
+    median = {}
+    for name in fields:
+        values = np.array([getattr(r, name) for r in rows], float)
+        values = values[np.isfinite(values)]
+        median[name] = float(np.median(values)) if values.size else math.nan
+    rate = np.array([r.heading_turns / r.straight_s if r.straight_s > 0 else math.nan
+                     for r in rows])
+    inverse_speed = np.array([1.0 / r.speed_scale for r in rows])
+    ok = np.isfinite(rate)
+    correlation = (float(np.corrcoef(rate[ok], inverse_speed[ok])[0, 1])
+                   if ok.sum() >= 3 and np.ptp(inverse_speed[ok]) > 0 else math.nan)
+    return CampaignWander(runs.scenario, cutoff_hz, rows, median, correlation)

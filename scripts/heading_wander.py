@@ -1,0 +1,93 @@
+#!/usr/bin/env python3
+"""Where the straights' heading wander comes from, per campaign folder, as a markdown table.
+
+    python scripts/heading_wander.py results/urban-... [more folders] [--runs] [--cutoff-hz 0.3]
+
+One row per campaign (medians over its completed runs; ``--runs`` adds one row per run): the
+heading wander on straights (``straight_heading_wander_turns``), the same sum over the heading
+reference and over the ground course, the share of the heading's above ``--cutoff-hz``, the
+yaw rate's spectral peak on the straights, and the correlation of the wander per straight
+hour with 1 / speed factor (:mod:`campaigns.experiments.heading_wander`). ``--json`` prints
+everything. Bad input exits 2 with one line.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+from campaigns.cli import RaisingParser, UsageError
+
+PROG = "heading_wander"
+
+
+def _f(x, spec: str) -> str:
+    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, spec)
+
+
+def table(results: list, per_run: bool) -> str:
+    head = ("| campaign | run | speed factor | straight s | heading wander, turns "
+            "| reference's | ground course's | heading's above cutoff | yaw-rate peak Hz "
+            "| corr. (wander rate, 1 / speed) |")
+    lines = [head, "|" + "---|" * 10]
+    for result in results:
+        name = result.scenario or "?"
+        m = result.median
+        lines.append(
+            f"| {name} | median of {len(result.runs)} | {_f(m['speed_scale'], '.2f')} "
+            f"| {_f(m['straight_s'], '.0f')} | {_f(m['heading_turns'], '.2f')} "
+            f"| {_f(m['reference_turns'], '.2f')} | {_f(m['course_turns'], '.2f')} "
+            f"| {_f(100 * m['above_cutoff_share'], '.0f')} % "
+            f"| {_f(m['lateral_peak_hz'], '.2f')} "
+            f"| {_f(result.wander_rate_vs_inverse_speed_correlation, '.2f')} |")
+        if per_run:
+            for r in result.runs:
+                lines.append(
+                    f"| {name} | {r.index} | {r.speed_scale:.2f} | {r.straight_s:.0f} "
+                    f"| {_f(r.heading_turns, '.2f')} | {_f(r.reference_turns, '.2f')} "
+                    f"| {_f(r.course_turns, '.2f')} "
+                    f"| {_f(100 * r.above_cutoff_share, '.0f')} % "
+                    f"| {_f(r.lateral_peak_hz, '.2f')} | |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    p = RaisingParser(prog=PROG, description=__doc__.splitlines()[0])
+    p.add_argument("folders", nargs="+", type=Path, help="campaign folders")
+    p.add_argument("--cutoff-hz", type=float, default=0.3,
+                   help="low-pass cutoff for the share above it, Hz (0.3)")
+    p.add_argument("--runs", action="store_true", help="one row per run as well")
+    p.add_argument("--json", action="store_true")
+    try:
+        args = p.parse_args(argv)
+        if not 0.0 < args.cutoff_hz < 5.0:
+            raise UsageError(f"--cutoff-hz: expected 0 < value < 5 (the logs' Nyquist "
+                             f"frequency), got {args.cutoff_hz:g}")
+        from campaigns.experiments.heading_wander import campaign_wander
+        from campaigns.experiments.violations import GuaranteeInputError, load_campaign_runs
+
+        results = []
+        for folder in args.folders:
+            try:
+                runs = load_campaign_runs(folder)
+            except GuaranteeInputError as exc:
+                raise UsageError(str(exc)) from None
+            missing = [c for c in ("psi_rad", "psi_ref_rad", "v_north_mps", "v_east_mps",
+                                   "r_radps") if c not in runs.logs[0].columns]
+            if missing:
+                raise UsageError(f"{folder}: the logs have no column {missing[0]}")
+            results.append(campaign_wander(runs, args.cutoff_hz))
+    except UsageError as exc:
+        print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps([r.to_dict() for r in results]))
+    else:
+        print(table(results, args.runs))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

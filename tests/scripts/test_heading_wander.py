@@ -1,0 +1,75 @@
+"""scripts/heading_wander.py: the straights' wander split, on a synthetic campaign folder."""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from campaigns.metrics import STRAIGHT_PHASE
+from campaigns.sil.flight_log import COLUMNS, FlightLog
+
+REPO = Path(__file__).resolve().parents[2]
+SCRIPT = REPO / "scripts" / "heading_wander.py"
+
+
+def _run_files(folder: Path, index: int, speed_scale: float, swing_hz: float,
+               swing_rad: float) -> None:
+    """A 300 s straight flight due east at 13.5 m/s whose nose swings at ``swing_hz``
+    about a constant reference, the ground track straight: all of the heading's wander is
+    the swing."""
+    t = np.arange(0.0, 300.0, 0.1)
+    data = np.zeros((len(t), len(COLUMNS)))
+    col = {name: j for j, name in enumerate(COLUMNS)}
+    psi = 0.5 * math.pi + swing_rad * np.sin(2 * math.pi * swing_hz * t)
+    data[:, col["time_s"]] = t
+    data[:, col["psi_rad"]] = psi
+    data[:, col["psi_ref_rad"]] = 0.5 * math.pi
+    data[:, col["r_radps"]] = np.gradient(psi, t)
+    data[:, col["v_east_mps"]] = 13.5
+    data[:, col["phase"]] = STRAIGHT_PHASE
+    runs = folder / "runs"
+    runs.mkdir(parents=True, exist_ok=True)
+    (runs / f"run_{index:03d}.csv").write_text(FlightLog(COLUMNS, data).to_csv_text())
+    (runs / f"run_{index:03d}.json").write_text(json.dumps(
+        {"index": index, "status": "completed", "speed_scale": speed_scale}))
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, str(SCRIPT), *map(str, args)], capture_output=True,
+                          text=True, timeout=60)
+
+
+def test_a_nose_swing_is_heading_wander_above_the_cutoff_at_its_frequency(tmp_path):
+    folder = tmp_path / "c"
+    for index, (speed, hz) in enumerate([(0.8, 0.45), (1.0, 0.55), (1.2, 0.65)]):
+        _run_files(folder, index, speed, hz, math.radians(0.5))
+    out = _run(folder, "--json")
+    assert out.returncode == 0, out.stderr
+    result = json.loads(out.stdout)[0]
+    for run, hz in zip(result["runs"], (0.45, 0.55, 0.65)):
+        # 1 s means of A sin(2 pi f t) swing by A sinc(f), their steps by 2 A sinc(f)
+        # sin(pi f), and a step's mean |.| is 2 / pi of that: 299 steps
+        a = math.radians(0.5)
+        expected = (2 / math.pi) * 2 * a * np.sinc(hz) * math.sin(math.pi * hz) * 299
+        assert run["heading_turns"] == pytest.approx(expected / (2 * math.pi), rel=0.1)
+        assert run["reference_turns"] < 1e-9 and run["course_turns"] < 1e-9
+        # second-order Butterworth at 0.3 Hz, forward and back: |H|^2 = 1 / (1 + (f/fc)^4)
+        assert run["above_cutoff_share"] > 1 - 1 / (1 + (hz / 0.3) ** 4) - 0.05
+        assert run["lateral_peak_hz"] == pytest.approx(hz, abs=0.05)
+        assert run["straight_s"] == 299
+    assert result["median"]["lateral_peak_hz"] == pytest.approx(0.55, abs=0.05)
+    table = _run(folder, "--runs").stdout.strip().splitlines()
+    assert len(table) == 2 + 1 + 3 and "median of 3" in table[2]
+
+
+def test_bad_input_is_one_line_and_exit_2(tmp_path):
+    out = _run(tmp_path / "missing")
+    assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1
+    assert "no such campaign folder" in out.stderr and "Traceback" not in out.stderr
+    _run_files(tmp_path / "c", 0, 1.0, 0.5, 0.01)
+    out = _run(tmp_path / "c", "--cutoff-hz", "7")
+    assert out.returncode == 2 and "--cutoff-hz" in out.stderr and out.stdout == ""
