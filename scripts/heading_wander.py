@@ -6,7 +6,8 @@
 One row per campaign (medians over its completed runs; ``--runs`` adds one row per run): the
 heading wander on straights (``straight_heading_wander_turns``), the same sum over the heading
 reference and over the ground course, the share of the heading's above ``--cutoff-hz``, the
-yaw rate's spectral peak on the straights, and the correlation of the wander per straight
+yaw rate's spectral peak on the straights, the run's extra heading turns recomputed with
+1, 2 and 3 s means, and the correlation of the wander per straight
 hour with 1 / speed factor (:mod:`campaigns.experiments.heading_wander`). ``--json`` prints
 everything. Bad input exits 2 with one line.
 """
@@ -30,8 +31,8 @@ def _f(x, spec: str) -> str:
 def table(results: list, per_run: bool) -> str:
     head = ("| campaign | run | speed factor | straight s | heading wander, turns "
             "| reference's | ground course's | heading's above cutoff | yaw-rate peak Hz "
-            "| corr. (wander rate, 1 / speed) |")
-    lines = [head, "|" + "---|" * 10]
+            "| extra turns at 1 / 2 / 3 s means | corr. (wander rate, 1 / speed) |")
+    lines = [head, "|" + "---|" * 11]
     for result in results:
         name = result.scenario or "?"
         m = result.median
@@ -41,6 +42,7 @@ def table(results: list, per_run: bool) -> str:
             f"| {_f(m['reference_turns'], '.2f')} | {_f(m['course_turns'], '.2f')} "
             f"| {_f(100 * m['above_cutoff_share'], '.0f')} % "
             f"| {_f(m['lateral_peak_hz'], '.2f')} "
+            f"| {' / '.join(_f(m[f'extra_turns_{t}s_means'], '.2f') for t in (1, 2, 3))} "
             f"| {_f(result.wander_rate_vs_inverse_speed_correlation, '.2f')} |")
         if per_run:
             for r in result.runs:
@@ -49,7 +51,9 @@ def table(results: list, per_run: bool) -> str:
                     f"| {_f(r.heading_turns, '.2f')} | {_f(r.reference_turns, '.2f')} "
                     f"| {_f(r.course_turns, '.2f')} "
                     f"| {_f(100 * r.above_cutoff_share, '.0f')} % "
-                    f"| {_f(r.lateral_peak_hz, '.2f')} | |")
+                    f"| {_f(r.lateral_peak_hz, '.2f')} "
+                    f"| {' / '.join(_f(r.extra_turns_by_mean_s[str(t)], '.2f') for t in (1, 2, 3))} "
+                    f"| |")
     return "\n".join(lines)
 
 

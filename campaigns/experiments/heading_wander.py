@@ -19,6 +19,10 @@ run of a campaign folder, into what the guidance asked for and what the aircraft
   ``r``'s power spectrum on the straights (Welch, 25.6 s segments, averaged over the
   straight segments that long): the closed loop's Dutch-roll frequency, where the gusts
   excite it;
+* ``extra_turns_by_mean_s``: the run's ``extra_heading_turns`` recomputed with the heading
+  averaged over 1, 2 and 3 s windows instead of 1 s (the plan taken from the record:
+  ``planned = TV_1s - 2 pi extra``, the metric's own definition): how much of the figure is
+  the averaging window's (a T s mean takes out a swing at 1 / T Hz exactly);
 * ``straight_s`` and ``speed_scale``: the time on straight window pairs and the run's drawn
   speed factor (slower aircraft fly longer, at a lower Dutch-roll frequency that 1 s means
   damp less).
@@ -35,13 +39,15 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from campaigns.experiments.violations import CampaignRuns
-from campaigns.metrics import (STRAIGHT_PHASE, _straight_window_pairs,
-                              straight_heading_wander_turns)
+from campaigns.metrics import (STRAIGHT_PHASE, _heading_means_1s, _straight_window_pairs,
+                              extra_heading_turns, straight_heading_wander_turns)
 
 __all__ = ["RunWander", "CampaignWander", "run_wander", "campaign_wander", "straight_segments"]
 
 #: Samples per second of the campaign logs.
 LOG_RATE_HZ = 10.0
+#: Averaging windows of ``extra_turns_by_mean_s``, s.
+MEAN_WINDOWS_S = (1, 2, 3)
 #: Welch segment length of the yaw-rate spectrum, samples (25.6 s at 10 Hz).
 SPECTRUM_SEGMENT = 256
 
@@ -58,6 +64,7 @@ class RunWander:
     course_turns: float
     above_cutoff_share: float
     lateral_peak_hz: float
+    extra_turns_by_mean_s: dict
 
 
 @dataclass(frozen=True)
@@ -113,8 +120,19 @@ def _peak_hz(r: np.ndarray, phase: np.ndarray) -> float:
     return float(freq[above][np.argmax(power[above])])
 
 
-def run_wander(log, index: int, speed_scale: float, cutoff_hz: float = 0.3) -> RunWander:
-    """The split of one run's straight-leg heading wander (module docstring)."""
+def extra_turns_by_mean_s(psi_rad: np.ndarray, extra_turns_1s: float) -> dict:
+    """``{"1": .., "2": .., "3": ..}``: ``extra_heading_turns`` with T s means, the plan
+    recovered from the 1 s figure ``extra_turns_1s`` (module docstring); NaN without it."""
+    rate = int(LOG_RATE_HZ)
+    tv_1s = float(np.sum(np.abs(np.diff(_heading_means_1s(psi_rad, rate)))))
+    planned = tv_1s - 2.0 * math.pi * float(extra_turns_1s)
+    return {str(t): extra_heading_turns(psi_rad, planned, rate * t) for t in MEAN_WINDOWS_S}
+
+
+def run_wander(log, index: int, speed_scale: float, cutoff_hz: float = 0.3,
+               extra_turns_1s: float = math.nan) -> RunWander:
+    """The split of one run's straight-leg heading wander (module docstring);
+    ``extra_turns_1s`` is the run record's ``extra_heading_turns``."""
     phase = log["phase"]
     psi = np.unwrap(np.asarray(log["psi_rad"], float))
     heading = straight_heading_wander_turns(psi, phase)
@@ -129,7 +147,13 @@ def run_wander(log, index: int, speed_scale: float, cutoff_hz: float = 0.3) -> R
         reference_turns=straight_heading_wander_turns(log["psi_ref_rad"], phase),
         course_turns=straight_heading_wander_turns(course, phase),
         above_cutoff_share=(1.0 - low / heading) if heading > 0 else math.nan,
-        lateral_peak_hz=_peak_hz(np.asarray(log["r_radps"], float), phase))
+        lateral_peak_hz=_peak_hz(np.asarray(log["r_radps"], float), phase),
+        extra_turns_by_mean_s=extra_turns_by_mean_s(psi, extra_turns_1s))
+
+
+def _number(value) -> float:
+    """A record's number, NaN for a missing or null one."""
+    return math.nan if value is None else float(value)
 
 
 def campaign_wander(runs: CampaignRuns, cutoff_hz: float = 0.3) -> CampaignWander:
@@ -138,7 +162,8 @@ def campaign_wander(runs: CampaignRuns, cutoff_hz: float = 0.3) -> CampaignWande
     if not 0.0 < cutoff_hz < 0.5 * LOG_RATE_HZ:
         raise ValueError(f"cutoff_hz: expected 0 < value < {0.5 * LOG_RATE_HZ:g}, "
                          f"got {cutoff_hz!r}")
-    rows = [run_wander(log, int(rec["index"]), float(rec["speed_scale"]), cutoff_hz)
+    rows = [run_wander(log, int(rec["index"]), float(rec["speed_scale"]), cutoff_hz,
+                       _number(rec.get("extra_heading_turns")))
             for rec, log in zip(runs.records, runs.logs)]
     fields = ("speed_scale", "straight_s", "heading_turns", "reference_turns", "course_turns",
               "above_cutoff_share", "lateral_peak_hz")
@@ -147,6 +172,10 @@ def campaign_wander(runs: CampaignRuns, cutoff_hz: float = 0.3) -> CampaignWande
         values = np.array([getattr(r, name) for r in rows], float)
         values = values[np.isfinite(values)]
         median[name] = float(np.median(values)) if values.size else math.nan
+    for t in MEAN_WINDOWS_S:
+        values = np.array([r.extra_turns_by_mean_s[str(t)] for r in rows], float)
+        values = values[np.isfinite(values)]
+        median[f"extra_turns_{t}s_means"] = float(np.median(values)) if values.size else math.nan
     rate = np.array([r.heading_turns / r.straight_s if r.straight_s > 0 else math.nan
                      for r in rows])
     inverse_speed = np.array([1.0 / r.speed_scale for r in rows])

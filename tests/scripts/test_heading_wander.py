@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from campaigns.metrics import STRAIGHT_PHASE
+from campaigns.metrics import STRAIGHT_PHASE, extra_heading_turns
 from campaigns.sil.flight_log import COLUMNS, FlightLog
 
 REPO = Path(__file__).resolve().parents[2]
@@ -35,7 +35,8 @@ def _run_files(folder: Path, index: int, speed_scale: float, swing_hz: float,
     runs.mkdir(parents=True, exist_ok=True)
     (runs / f"run_{index:03d}.csv").write_text(FlightLog(COLUMNS, data).to_csv_text())
     (runs / f"run_{index:03d}.json").write_text(json.dumps(
-        {"index": index, "status": "completed", "speed_scale": speed_scale}))
+        {"index": index, "status": "completed", "speed_scale": speed_scale,
+         "extra_heading_turns": extra_heading_turns(psi, 0.0)}))   # nothing planned
 
 
 def _run(*args):
@@ -61,6 +62,11 @@ def test_a_nose_swing_is_heading_wander_above_the_cutoff_at_its_frequency(tmp_pa
         assert run["above_cutoff_share"] > 1 - 1 / (1 + (hz / 0.3) ** 4) - 0.05
         assert run["lateral_peak_hz"] == pytest.approx(hz, abs=0.05)
         assert run["straight_s"] == 299
+        # all straight: the 1 s figure is the wander; 2 s means nearly take the swing out
+        # (gain sinc(2 f), at most 0.18 over 0.45-0.65 Hz), and the plan stays 0
+        by_mean = run["extra_turns_by_mean_s"]
+        assert by_mean["1"] == pytest.approx(run["heading_turns"], rel=1e-6)  # CSV digits
+        assert 0.0 < by_mean["2"] < 0.3 * by_mean["1"]
     assert result["median"]["lateral_peak_hz"] == pytest.approx(0.55, abs=0.05)
     table = _run(folder, "--runs").stdout.strip().splitlines()
     assert len(table) == 2 + 1 + 3 and "median of 3" in table[2]
