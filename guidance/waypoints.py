@@ -389,6 +389,8 @@ class WaypointGuidance:
         self._lead_index: int | None = None  # the line a turn at the target's lead joins
         self._corner = False  # a lead turn is flown, its waypoint not yet reached
         self._lead_delays: dict[int, float] = {}  # by turn-angle class, see _delay_class
+        self._lead_reach_key: tuple | None = None  # (lead, track, airspeed) of _lead_reach_m
+        self._lead_reach_m = math.inf
         self._landing: _Landing | None = None  # a lead turn's, until measured
         self._lap = 0
         self._phase = Phase.APPROACH
@@ -576,12 +578,18 @@ class WaypointGuidance:
         """The turn at the target's lead if it starts now (module docstring), the aircraft
         flying the line of a leg that ends at the target; else None."""
         line, track = self.legs[self._lead_index], self._track
-        model = self._turn_model(0.0)
         to_corner = track.length_m - track.along_track_m(north, east)
         turn = wrap_pi(line.course_rad - track.course_rad)
-        if abs(turn) < DONE_RAD or to_corner > lead_distance_m(turn, model) + self._radius:
-            return None  # nothing to turn, or not yet near the lead point
         smoother = self._smoother
+        # where to start predicting depends on the corner and the airspeed only (not on the
+        # wind): computed once per corner and airspeed, not every period on the straight
+        key = (self._lead_index, self._track_index, smoother.airspeed_mps)
+        if key != self._lead_reach_key:
+            self._lead_reach_key = key
+            self._lead_reach_m = lead_distance_m(turn, self._turn_model(0.0)) + self._radius
+        if abs(turn) < DONE_RAD or to_corner > self._lead_reach_m:
+            return None  # nothing to turn, or not yet near the lead point
+        model = self._turn_model(0.0)
         found = single_turn(north, east, smoother.heading_rad, smoother.turn_rate_radps, line,
                             model, heading)
         if found is None:
