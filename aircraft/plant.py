@@ -76,6 +76,14 @@ class DivergenceLimits:
             raise ValueError(f"min_airspeed_mps must be >= 0, got {self.min_airspeed_mps!r}")
 
 
+#: The properties :attr:`Plant.state` reads, in the order it unpacks them.
+_STATE_PROPERTIES = (
+    P.SIM_TIME_S, P.LAT_GEOD_DEG, P.LON_DEG, P.PSI_RAD, P.U_AERO_FPS, P.V_AERO_FPS,
+    P.W_AERO_FPS, P.ALPHA_RAD, P.BETA_RAD, P.THETA_RAD, P.Q_RADPS, P.H_SL_FT, P.P_RADPS,
+    P.R_RADPS, P.PHI_RAD, P.VTRUE_FPS, P.V_NORTH_FPS, P.V_EAST_FPS, P.V_DOWN_FPS,
+    P.THROTTLE_POS, P.ELEVON_LEFT_POS, P.ELEVON_RIGHT_POS, P.PROP_RPM, P.PROP_TORQUE_FTLB)
+
+
 @dataclass(frozen=True)
 class PlantSettings:
     """Initial condition, parameter scales, wind and battery of one flight.
@@ -243,6 +251,12 @@ class Plant:
             P.THROTTLE_CMD, P.ELEVATOR_CMD, P.AILERON_CMD))
         self._read_torque_ftlb = nodes.get_node(P.PROP_TORQUE_FTLB).get_double_value
         self._read_rpm = nodes.get_node(P.PROP_RPM).get_double_value
+        # the state's reads (every 0.1 s) and the limits' (every chunk), the same way:
+        # 0.04 us a read against fdm[name]'s 0.13 us
+        self._read_state = tuple(nodes.get_node(name).get_double_value
+                                 for name in _STATE_PROPERTIES)
+        self._read_limits = tuple(nodes.get_node(name).get_double_value for name in (
+            P.ALPHA_RAD, P.H_AGL_FT, P.PHI_RAD, P.THETA_RAD, P.VTRUE_FPS))
 
     def _start(self, settings: PlantSettings) -> None:
         """Trimmed start with the steady wind: ground velocity = air velocity + wind."""
@@ -320,12 +334,12 @@ class Plant:
                               P.RPM_TO_RADPS)
             left -= chunk
             self._steps += chunk
-            alpha = fdm[P.ALPHA_RAD]
+            alpha, h_agl_ft, phi, theta, vt_fps = [read() for read in self._read_limits]
             if not (limits.min_alpha_rad < alpha < limits.max_alpha_rad) \
-                    or fdm[P.H_AGL_FT] < self._min_h_ft \
-                    or abs(fdm[P.PHI_RAD]) > limits.max_abs_phi_rad \
-                    or abs(fdm[P.THETA_RAD]) > limits.max_abs_theta_rad \
-                    or fdm[P.VTRUE_FPS] < self._min_vt_fps:
+                    or h_agl_ft < self._min_h_ft \
+                    or abs(phi) > limits.max_abs_phi_rad \
+                    or abs(theta) > limits.max_abs_theta_rad \
+                    or vt_fps < self._min_vt_fps:
                 raise PlantDivergence(self._divergence_reason(), fdm[P.SIM_TIME_S])
 
     step = run
@@ -352,37 +366,38 @@ class Plant:
 
     @property
     def state(self) -> PlantState:
-        fdm, m = self.fdm, P.M_PER_FT
-        lat, lon = fdm[P.LAT_GEOD_DEG], fdm[P.LON_DEG]
+        m = P.M_PER_FT
+        (time_s, lat, lon, psi, u_fps, v_fps, w_fps, alpha, beta, theta, q, h_sl_ft, p, r,
+         phi, vt_fps, vn_fps, ve_fps, vd_fps, throttle, elevon_left, elevon_right, rpm,
+         torque_ftlb) = [read() for read in self._read_state]
         north, east, _ = self._frame.to_ned(lat, lon)  # at home's height, as the missions
-        psi = fdm[P.PSI_RAD]
         return PlantState(
-            time_s=fdm[P.SIM_TIME_S],
-            u_mps=fdm[P.U_AERO_FPS] * m,
-            v_mps=fdm[P.V_AERO_FPS] * m,
-            w_mps=fdm[P.W_AERO_FPS] * m,
-            alpha_rad=fdm[P.ALPHA_RAD],
-            beta_rad=fdm[P.BETA_RAD],
-            theta_rad=fdm[P.THETA_RAD],
-            q_radps=fdm[P.Q_RADPS],
-            h_m=fdm[P.H_SL_FT] * m,
-            p_radps=fdm[P.P_RADPS],
-            r_radps=fdm[P.R_RADPS],
-            phi_rad=fdm[P.PHI_RAD],
+            time_s=time_s,
+            u_mps=u_fps * m,
+            v_mps=v_fps * m,
+            w_mps=w_fps * m,
+            alpha_rad=alpha,
+            beta_rad=beta,
+            theta_rad=theta,
+            q_radps=q,
+            h_m=h_sl_ft * m,
+            p_radps=p,
+            r_radps=r,
+            phi_rad=phi,
             psi_rad=psi - 2.0 * math.pi if psi > math.pi else psi,
             north_m=north,
             east_m=east,
             lat_deg=lat,
             lon_deg=lon,
-            airspeed_mps=fdm[P.VTRUE_FPS] * m,
-            v_north_mps=fdm[P.V_NORTH_FPS] * m,
-            v_east_mps=fdm[P.V_EAST_FPS] * m,
-            v_down_mps=fdm[P.V_DOWN_FPS] * m,
-            throttle=fdm[P.THROTTLE_POS],
-            elevon_left=fdm[P.ELEVON_LEFT_POS],
-            elevon_right=fdm[P.ELEVON_RIGHT_POS],
-            propeller_rpm=fdm[P.PROP_RPM],
-            propeller_torque_nm=-fdm[P.PROP_TORQUE_FTLB] * P.NM_PER_FTLB,
+            airspeed_mps=vt_fps * m,
+            v_north_mps=vn_fps * m,
+            v_east_mps=ve_fps * m,
+            v_down_mps=vd_fps * m,
+            throttle=throttle,
+            elevon_left=elevon_left,
+            elevon_right=elevon_right,
+            propeller_rpm=rpm,
+            propeller_torque_nm=-torque_ftlb * P.NM_PER_FTLB,
             battery_soc_pct=self.battery.soc_pct,
             battery_current_a=self.battery.current_a,
             battery_voltage_v=self.battery.voltage_v,
