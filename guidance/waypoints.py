@@ -389,7 +389,7 @@ class WaypointGuidance:
         self._lead_index: int | None = None  # the line a turn at the target's lead joins
         self._corner = False  # a lead turn is flown, its waypoint not yet reached
         self._lead_delays: dict[int, float] = {}  # by turn-angle class, see _delay_class
-        self._lead_reach_key: tuple | None = None  # (lead, track, airspeed) of _lead_reach_m
+        self._lead_reach_key: tuple | None = None  # what _lead_reach_m was computed from
         self._lead_reach_m = math.inf
         self._landing: _Landing | None = None  # a lead turn's, until measured
         self._lap = 0
@@ -581,9 +581,11 @@ class WaypointGuidance:
         to_corner = track.length_m - track.along_track_m(north, east)
         turn = wrap_pi(line.course_rad - track.course_rad)
         smoother = self._smoother
-        # where to start predicting depends on the corner and the airspeed only (not on the
-        # wind): computed once per corner and airspeed, not every period on the straight
-        key = (self._lead_index, self._track_index, smoother.airspeed_mps)
+        # where to start predicting depends on the turn, the airspeed, the smoother's limits
+        # and the circle only (not on the wind, the lag is 0): computed again only when one
+        # of those changes (a new corner, a retune, a resume), not every period
+        key = (turn, smoother.airspeed_mps, smoother.turn_rate_limit_radps,
+               smoother.turn_acceleration_limit_radps2, self._radius)
         if key != self._lead_reach_key:
             self._lead_reach_key = key
             self._lead_reach_m = lead_distance_m(turn, self._turn_model(0.0)) + self._radius

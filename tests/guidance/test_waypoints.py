@@ -279,6 +279,28 @@ def test_a_proximity_radius_changed_in_flight_applies_from_the_next_update():
     assert plain.reach_events[1].distance_m <= 20.0
 
 
+def test_the_lead_points_cached_distance_never_changes_a_flight():
+    """The lead distance is kept between periods (computed from the turn, airspeed, limits
+    and circle): a flight retuned mid-leg to half the turn rate, and resumed from the
+    second waypoint later, flies bit for bit as one that recomputes it every period."""
+    def events(step, guidance, loop, aircraft, forget):
+        if forget:
+            guidance._lead_reach_key = None      # as if computed anew every period
+        if step == 400:  # 40 s in, on the first leg
+            guidance.retune(GuidanceSettings(turn_rate_limit_dps=10.0))
+        if step == 900:
+            guidance.resume(aircraft.nav_state(), 1)
+
+    cached, fresh = WaypointGuidance(SQUARE), WaypointGuidance(SQUARE)
+    slow = GuidanceSettings(turn_rate_limit_dps=10.0)
+    a = _flight(cached, 200.0, slow, on_step=lambda *x: events(*x, forget=False))
+    b = _flight(fresh, 200.0, slow, on_step=lambda *x: events(*x, forget=True))
+    assert [r[2] for r in a] == [r[2] for r in b]
+    assert [(e.waypoint, e.time_s) for e in cached.reach_events] == [
+        (e.waypoint, e.time_s) for e in fresh.reach_events]
+    assert len(cached.reach_events) >= 3
+
+
 def test_a_retune_the_mission_cannot_take_changes_nothing():
     guidance = WaypointGuidance(LINE)
     before = guidance.settings
