@@ -183,7 +183,7 @@ def longest_first(specs) -> list:
     correlation of wall time with ``1 / speed_scale`` is 0.94 / 0.83 / 0.94 for landslide,
     paddy and urban), so ``speed_scale`` ascending stands in for decreasing cost; ties keep
     index order. Replaying those three campaigns' measured run times on two workers, index
-    order ends at 1.89-1.92 x the one-worker time, this order at 1.96-1.99 x."""
+    order makes the pool 1.89-1.92 x as fast as one worker, this order 1.96-1.99 x."""
     return sorted(specs, key=lambda spec: (spec.speed_scale, spec.index))
 
 

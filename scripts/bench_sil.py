@@ -14,7 +14,9 @@
   their sum over the bare stepping's (both timed the same way): JSBSim's own step costs
   more between the autopilot's and the guidance's Python (their data evict its caches), a
   share of ``loop_without_autopilot_over_bare`` that no Python around the step removes;
-* optionally ``scaling``: a short campaign's wall time with 1 and 2 worker processes.
+* optionally ``scaling``: a short campaign's wall time with 1 and 2 worker processes,
+  ``scaling_repeats`` interleaved pairs, the pair with the median ratio reported (the upper
+  of the two middle ones for an even count).
 
 The lead's ``scripts/benchmark.py`` calls this and prints the dict.
 """
@@ -73,6 +75,8 @@ class _TimedFDM:
 def jsbsim_seconds_in_flight(settings, spec) -> tuple[float, float]:
     """``(sum of the timed fdm.run() calls, simulated seconds)`` of one more flight of
     ``spec``."""
+    if scaling_repeats < 1:
+        raise ValueError(f"scaling_repeats: expected at least 1, got {scaling_repeats!r}")
     from aircraft.plant import Plant
 
     from campaigns.sil import loop as sil
@@ -121,6 +125,8 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
         1 and with 2 worker processes: ``scaling_repeats`` pairs, one after the other; the
         pair with the median ratio is reported, and every pair's ratio beside it.
     """
+    if scaling_repeats < 1:
+        raise ValueError(f"scaling_repeats: expected at least 1, got {scaling_repeats!r}")
     from aircraft.plant import Plant
 
     from campaigns.sil import loop as sil

@@ -24,8 +24,13 @@ from campaigns.cli import RaisingParser, UsageError
 PROG = "heading_wander"
 
 
-def _f(x, spec: str) -> str:
-    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, spec)
+def _f(x, spec: str, unit: str = "") -> str:
+    return ("n/a" if x is None or (isinstance(x, float) and math.isnan(x))
+            else format(x, spec) + unit)
+
+
+def _pct(x) -> str:
+    return _f(None if x is None or math.isnan(x) else 100 * x, ".0f", " %")
 
 
 def table(results: list, per_run: bool) -> str:
@@ -40,7 +45,7 @@ def table(results: list, per_run: bool) -> str:
             f"| {name} | median of {len(result.runs)} | {_f(m['speed_scale'], '.2f')} "
             f"| {_f(m['straight_s'], '.0f')} | {_f(m['heading_turns'], '.2f')} "
             f"| {_f(m['reference_turns'], '.2f')} | {_f(m['course_turns'], '.2f')} "
-            f"| {_f(100 * m['above_cutoff_share'], '.0f')} % "
+            f"| {_pct(m['above_cutoff_share'])} "
             f"| {_f(m['lateral_peak_hz'], '.2f')} "
             f"| {' / '.join(_f(m[f'extra_turns_{t}s_means'], '.2f') for t in (1, 2, 3))} "
             f"| {_f(result.wander_rate_vs_inverse_speed_correlation, '.2f')} |")
@@ -50,7 +55,7 @@ def table(results: list, per_run: bool) -> str:
                     f"| {name} | {r.index} | {r.speed_scale:.2f} | {r.straight_s:.0f} "
                     f"| {_f(r.heading_turns, '.2f')} | {_f(r.reference_turns, '.2f')} "
                     f"| {_f(r.course_turns, '.2f')} "
-                    f"| {_f(100 * r.above_cutoff_share, '.0f')} % "
+                    f"| {_pct(r.above_cutoff_share)} "
                     f"| {_f(r.lateral_peak_hz, '.2f')} "
                     f"| {' / '.join(_f(r.extra_turns_by_mean_s[str(t)], '.2f') for t in (1, 2, 3))} "
                     f"| |")
@@ -78,10 +83,12 @@ def main(argv=None) -> int:
                 runs = load_campaign_runs(folder)
             except GuaranteeInputError as exc:
                 raise UsageError(str(exc)) from None
-            missing = [c for c in ("psi_rad", "psi_ref_rad", "v_north_mps", "v_east_mps",
-                                   "r_radps") if c not in runs.logs[0].columns]
-            if missing:
-                raise UsageError(f"{folder}: the logs have no column {missing[0]}")
+            for record, log in zip(runs.records, runs.logs):
+                missing = [c for c in ("psi_rad", "psi_ref_rad", "v_north_mps", "v_east_mps",
+                                       "r_radps") if c not in log.columns]
+                if missing:
+                    raise UsageError(f"{folder}: the log of run {record.get('index')} has no "
+                                     f"column {missing[0]}")
             results.append(campaign_wander(runs, args.cutoff_hz))
     except UsageError as exc:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)

@@ -13,10 +13,10 @@ run of a campaign folder, into what the guidance asked for and what the aircraft
 * ``above_cutoff_share``: the share of ``heading_turns`` that goes when ``psi`` is first
   low-passed at ``cutoff_hz`` (second-order Butterworth, forward and backward, each
   straight segment on its own so a turn does not leak into it):
-  ``1 - TV(psi_lowpassed) / TV(psi)``. A 1 s mean keeps about 70 % of a 0.4 Hz swing's
+  ``1 - TV(psi_lowpassed) / TV(psi)``. A 1 s mean keeps about 70 % of a 0.45 Hz swing's
   amplitude (``sinc(f T)``), so a lateral mode at a few tenths of a hertz passes the metric;
-* ``lateral_peak_hz``: the frequency of the largest peak above 0.1 Hz of the yaw rate
-  ``r``'s power spectrum on the straights (Welch, 25.6 s segments, averaged over the
+* ``lateral_peak_hz``: the frequency of the highest local maximum above 0.1 Hz of the yaw
+  rate ``r``'s power spectrum on the straights (NaN for a spectrum without one) (Welch, 25.6 s segments, averaged over the
   straight segments that long): the closed loop's Dutch-roll frequency, where the gusts
   excite it;
 * ``extra_turns_by_mean_s``: the run's ``extra_heading_turns`` recomputed with the heading
@@ -78,10 +78,22 @@ class CampaignWander:
     wander_rate_vs_inverse_speed_correlation: float
 
     def to_dict(self) -> dict:
-        return {"scenario": self.scenario, "cutoff_hz": self.cutoff_hz,
-                "runs": [asdict(r) for r in self.runs], "median": self.median,
-                "wander_rate_vs_inverse_speed_correlation":
-                    self.wander_rate_vs_inverse_speed_correlation}
+        """JSON-able, NaN as None (strict JSON has no NaN)."""
+        return _none_for_nan({
+            "scenario": self.scenario, "cutoff_hz": self.cutoff_hz,
+            "runs": [asdict(r) for r in self.runs], "median": self.median,
+            "wander_rate_vs_inverse_speed_correlation":
+                self.wander_rate_vs_inverse_speed_correlation})
+
+
+def _none_for_nan(value):
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _none_for_nan(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_none_for_nan(v) for v in value]
+    return value
 
 
 def straight_segments(phase: np.ndarray, min_samples: int) -> list[tuple[int, int]]:
@@ -106,7 +118,7 @@ def _lowpassed_on_straights(psi: np.ndarray, phase: np.ndarray, cutoff_hz: float
 
 
 def _peak_hz(r: np.ndarray, phase: np.ndarray) -> float:
-    from scipy.signal import welch
+    from scipy.signal import find_peaks, welch
 
     spectra = []
     for start, end in straight_segments(phase, SPECTRUM_SEGMENT):
@@ -116,8 +128,11 @@ def _peak_hz(r: np.ndarray, phase: np.ndarray) -> float:
     if not spectra:
         return math.nan
     power = np.mean(spectra, axis=0)
-    above = freq > 0.1
-    return float(freq[above][np.argmax(power[above])])
+    peaks, _ = find_peaks(power)               # local maxima: a red or flat spectrum has none
+    peaks = peaks[freq[peaks] > 0.1]
+    if peaks.size == 0:
+        return math.nan
+    return float(freq[peaks[np.argmax(power[peaks])]])
 
 
 def extra_turns_by_mean_s(psi_rad: np.ndarray, extra_turns_1s: float) -> dict:
@@ -135,12 +150,16 @@ def run_wander(log, index: int, speed_scale: float, cutoff_hz: float = 0.3,
     ``extra_turns_1s`` is the run record's ``extra_heading_turns``."""
     phase = log["phase"]
     psi = np.unwrap(np.asarray(log["psi_rad"], float))
-    heading = straight_heading_wander_turns(psi, phase)
-    course = np.arctan2(log["v_east_mps"], log["v_north_mps"])
-    low = straight_heading_wander_turns(_lowpassed_on_straights(psi, phase, cutoff_hz), phase)
     windows = len(phase) // int(LOG_RATE_HZ)
     pairs = (int(np.sum(_straight_window_pairs(phase, windows, int(LOG_RATE_HZ))))
              if windows > 1 else 0)
+    if pairs == 0:  # no straight flight: nothing to split
+        nan = math.nan
+        return RunWander(index, float(speed_scale), 0.0, nan, nan, nan, nan, nan,
+                         extra_turns_by_mean_s(psi, extra_turns_1s))
+    heading = straight_heading_wander_turns(psi, phase)
+    course = np.arctan2(log["v_east_mps"], log["v_north_mps"])
+    low = straight_heading_wander_turns(_lowpassed_on_straights(psi, phase, cutoff_hz), phase)
     return RunWander(
         index=index, speed_scale=float(speed_scale), straight_s=float(pairs),
         heading_turns=heading,

@@ -72,6 +72,46 @@ def test_a_nose_swing_is_heading_wander_above_the_cutoff_at_its_frequency(tmp_pa
     assert len(table) == 2 + 1 + 3 and "median of 3" in table[2]
 
 
+def test_the_plan_comes_from_the_record_and_flat_runs_are_nan(tmp_path):
+    """A quarter turn in the middle, planned: the 1 s figure is the record's and the 2 s one
+    extra_heading_turns' own with 2 s means and the same plan (a code assuming no plan
+    would be a quarter turn off); a run flown exactly straight has no wander, no peak (NaN,
+    null in the JSON), and one with no straight flight NaN wander."""
+    t = np.arange(0.0, 300.0, 0.1)
+    col = {name: j for j, name in enumerate(COLUMNS)}
+    turn = (t >= 140.0) & (t < 150.0)
+    swing = math.radians(0.5) * np.sin(2 * math.pi * 0.5 * t)
+    psi = 0.5 * math.pi * np.clip((t - 140.0) / 10.0, 0.0, 1.0) + swing
+    runs = tmp_path / "c" / "runs"
+    runs.mkdir(parents=True)
+    for index, (heading, phase) in enumerate([
+            (psi, np.where(turn, 1, STRAIGHT_PHASE)),
+            (np.zeros_like(t), np.full_like(t, STRAIGHT_PHASE)),
+            (psi, np.ones_like(t))]):
+        data = np.zeros((len(t), len(COLUMNS)))
+        data[:, col["time_s"]] = t
+        data[:, col["psi_rad"]] = heading
+        data[:, col["psi_ref_rad"]] = heading
+        data[:, col["r_radps"]] = np.gradient(heading, t)
+        data[:, col["v_east_mps"]] = 13.5
+        data[:, col["phase"]] = phase
+        (runs / f"run_{index:03d}.csv").write_text(FlightLog(COLUMNS, data).to_csv_text())
+        (runs / f"run_{index:03d}.json").write_text(json.dumps(
+            {"index": index, "status": "completed", "speed_scale": 1.0,
+             "extra_heading_turns": extra_heading_turns(heading, 0.5 * math.pi)}))
+    out = _run(tmp_path / "c", "--json", "--runs")
+    assert out.returncode == 0, out.stderr
+    turned, flat, turning = json.loads(out.stdout)[0]["runs"]
+    assert turned["extra_turns_by_mean_s"]["1"] == pytest.approx(
+        extra_heading_turns(psi, 0.5 * math.pi), abs=1e-6)
+    assert turned["extra_turns_by_mean_s"]["2"] == pytest.approx(
+        extra_heading_turns(psi, 0.5 * math.pi, 20), abs=1e-6)
+    assert flat["heading_turns"] == 0.0 and flat["lateral_peak_hz"] is None
+    assert flat["above_cutoff_share"] is None
+    assert turning["straight_s"] == 0.0 and turning["heading_turns"] is None
+    assert "NaN" not in out.stdout
+
+
 def test_bad_input_is_one_line_and_exit_2(tmp_path):
     out = _run(tmp_path / "missing")
     assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1
