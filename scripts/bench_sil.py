@@ -75,8 +75,6 @@ class _TimedFDM:
 def jsbsim_seconds_in_flight(settings, spec) -> tuple[float, float]:
     """``(sum of the timed fdm.run() calls, simulated seconds)`` of one more flight of
     ``spec``."""
-    if scaling_repeats < 1:
-        raise ValueError(f"scaling_repeats: expected at least 1, got {scaling_repeats!r}")
     from aircraft.plant import Plant
 
     from campaigns.sil import loop as sil
