@@ -2,6 +2,7 @@
 """Where the straights' heading wander comes from, per campaign folder, as a markdown table.
 
     python scripts/heading_wander.py results/urban-... [more folders] [--runs] [--cutoff-hz 0.3]
+        [--plot wander.png]
 
 One row per campaign (medians over its completed runs; ``--runs`` adds one row per run): the
 heading wander on straights (``straight_heading_wander_turns``), the same sum over the heading
@@ -68,6 +69,9 @@ def main(argv=None) -> int:
     p.add_argument("--cutoff-hz", type=float, default=0.3,
                    help="low-pass cutoff for the share above it, Hz (0.3)")
     p.add_argument("--runs", action="store_true", help="one row per run as well")
+    p.add_argument("--plot", type=Path, default=None,
+                   help="also draw the yaw-rate spectra and the wander per straight hour "
+                        "against the speed factor to this PNG")
     p.add_argument("--json", action="store_true")
     try:
         args = p.parse_args(argv)
@@ -77,7 +81,11 @@ def main(argv=None) -> int:
         from campaigns.experiments.heading_wander import campaign_wander
         from campaigns.experiments.violations import GuaranteeInputError, load_campaign_runs
 
-        results = []
+        if args.plot is not None and args.plot.suffix.lower() != ".png":
+            raise UsageError(f"--plot: expected a .png file, got {args.plot}")
+        if args.plot is not None and not args.plot.parent.is_dir():
+            raise UsageError(f"--plot: no folder {args.plot.parent}")
+        results, loaded = [], []
         for folder in args.folders:
             try:
                 runs = load_campaign_runs(folder)
@@ -90,9 +98,25 @@ def main(argv=None) -> int:
                     raise UsageError(f"{folder}: the log of run {record.get('index')} has no "
                                      f"column {missing[0]}")
             results.append(campaign_wander(runs, args.cutoff_hz))
+            loaded.append(runs)
     except UsageError as exc:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
+    if args.plot is not None:
+        import os
+        import tempfile
+
+        from campaigns.experiments.heading_wander import plot_wander
+
+        # drawn beside the target and renamed onto it: never half a PNG on disk
+        handle, partial = tempfile.mkstemp(suffix=".png", dir=args.plot.parent)
+        os.close(handle)
+        try:
+            plot_wander(list(zip(loaded, results)), partial)
+            os.replace(partial, args.plot)
+        finally:
+            if os.path.exists(partial):
+                os.unlink(partial)
     if args.json:
         print(json.dumps([r.to_dict() for r in results]))
     else:

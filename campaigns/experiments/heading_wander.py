@@ -42,7 +42,8 @@ from campaigns.experiments.violations import CampaignRuns
 from campaigns.metrics import (STRAIGHT_PHASE, _heading_means_1s, _straight_window_pairs,
                               extra_heading_turns, straight_heading_wander_turns)
 
-__all__ = ["RunWander", "CampaignWander", "run_wander", "campaign_wander", "straight_segments"]
+__all__ = ["RunWander", "CampaignWander", "run_wander", "campaign_wander", "straight_segments",
+           "yaw_rate_spectrum", "plot_wander"]
 
 #: Samples per second of the campaign logs.
 LOG_RATE_HZ = 10.0
@@ -117,17 +118,29 @@ def _lowpassed_on_straights(psi: np.ndarray, phase: np.ndarray, cutoff_hz: float
     return out
 
 
-def _peak_hz(r: np.ndarray, phase: np.ndarray) -> float:
-    from scipy.signal import find_peaks, welch
+def yaw_rate_spectrum(log) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(freq_hz, power)``: the yaw rate's Welch spectrum averaged over the straight
+    segments at least 25.6 s long, (rad/s)^2 / Hz; None without such a segment."""
+    from scipy.signal import welch
 
+    r = np.asarray(log["r_radps"], float)
     spectra = []
-    for start, end in straight_segments(phase, SPECTRUM_SEGMENT):
+    for start, end in straight_segments(log["phase"], SPECTRUM_SEGMENT):
         freq, power = welch(r[start:end], fs=LOG_RATE_HZ, nperseg=SPECTRUM_SEGMENT,
                             detrend="linear")
         spectra.append(power)
     if not spectra:
+        return None
+    return freq, np.mean(spectra, axis=0)
+
+
+def _peak_hz(log) -> float:
+    from scipy.signal import find_peaks
+
+    spectrum = yaw_rate_spectrum(log)
+    if spectrum is None:
         return math.nan
-    power = np.mean(spectra, axis=0)
+    freq, power = spectrum
     peaks, _ = find_peaks(power)               # local maxima: a red or flat spectrum has none
     peaks = peaks[freq[peaks] > 0.1]
     if peaks.size == 0:
@@ -166,7 +179,7 @@ def run_wander(log, index: int, speed_scale: float, cutoff_hz: float = 0.3,
         reference_turns=straight_heading_wander_turns(log["psi_ref_rad"], phase),
         course_turns=straight_heading_wander_turns(course, phase),
         above_cutoff_share=(1.0 - low / heading) if heading > 0 else math.nan,
-        lateral_peak_hz=_peak_hz(np.asarray(log["r_radps"], float), phase),
+        lateral_peak_hz=_peak_hz(log),
         extra_turns_by_mean_s=extra_turns_by_mean_s(psi, extra_turns_1s))
 
 
@@ -202,3 +215,52 @@ def campaign_wander(runs: CampaignRuns, cutoff_hz: float = 0.3) -> CampaignWande
     correlation = (float(np.corrcoef(rate[ok], inverse_speed[ok])[0, 1])
                    if ok.sum() >= 3 and np.ptp(inverse_speed[ok]) > 0 else math.nan)
     return CampaignWander(runs.scenario, cutoff_hz, rows, median, correlation)
+
+
+def plot_wander(campaigns: list, path) -> None:
+    """Two panels to ``path`` (PNG), for ``[(CampaignRuns, CampaignWander), ...]``: every
+    run's yaw-rate spectrum on the straights, coloured by its speed factor (the Dutch-roll
+    peak moving with the speed), and each run's heading wander per straight hour against
+    its speed factor, one marker per campaign, with the ground course's beside it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import cm, colors
+
+    speeds = [r.speed_scale for _, result in campaigns for r in result.runs]
+    norm = colors.Normalize(min(speeds), max(speeds)) if speeds else colors.Normalize(0.7, 1.3)
+    fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.6))
+    for runs, result in campaigns:
+        for record, log, row in zip(runs.records, runs.logs, result.runs):
+            spectrum = yaw_rate_spectrum(log)
+            if spectrum is not None:
+                freq, power = spectrum
+                left.semilogy(freq, power, color=cm.viridis(norm(row.speed_scale)), lw=0.8,
+                              alpha=0.8)
+    left.set_xlim(0.0, 2.0)
+    left.set_xlabel("frequency [Hz]")
+    left.set_ylabel("yaw rate r, power on straights [(rad/s)$^2$/Hz]")
+    left.set_title("the Dutch roll the gusts excite (1 s means keep sinc(f))")
+    left.grid(True, alpha=0.3)
+    fig.colorbar(cm.ScalarMappable(norm=norm, cmap="viridis"), ax=left, label="speed factor")
+    markers = "osd^v<>"
+    for i, (_, result) in enumerate(campaigns):
+        rows = [r for r in result.runs if r.straight_s > 0 and math.isfinite(r.heading_turns)]
+        hours = np.array([r.straight_s / 3600.0 for r in rows])
+        if not rows:
+            continue
+        marker = markers[i % len(markers)]
+        right.plot([r.speed_scale for r in rows], [r.heading_turns for r in rows] / hours,
+                   marker, color="tab:red", ms=5, label=f"{result.scenario}: nose (psi)")
+        right.plot([r.speed_scale for r in rows], [r.course_turns for r in rows] / hours,
+                   marker, color="tab:blue", mfc="none", ms=5,
+                   label=f"{result.scenario}: ground course")
+    right.set_xlabel("speed factor")
+    right.set_ylabel("heading wander on straights [turns per hour]")
+    right.set_title("wander per straight hour, 1 s means")
+    right.grid(True, alpha=0.3)
+    right.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -70,6 +70,11 @@ def test_a_nose_swing_is_heading_wander_above_the_cutoff_at_its_frequency(tmp_pa
     assert result["median"]["lateral_peak_hz"] == pytest.approx(0.55, abs=0.05)
     table = _run(folder, "--runs").stdout.strip().splitlines()
     assert len(table) == 2 + 1 + 3 and "median of 3" in table[2]
+    png = tmp_path / "wander.png"
+    out = _run(folder, "--plot", png)
+    assert out.returncode == 0, out.stderr
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c", "wander.png"]  # no leftovers
 
 
 def test_the_plan_comes_from_the_record_and_flat_runs_are_nan(tmp_path):
@@ -119,3 +124,6 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path):
     _run_files(tmp_path / "c", 0, 1.0, 0.5, 0.01)
     out = _run(tmp_path / "c", "--cutoff-hz", "7")
     assert out.returncode == 2 and "--cutoff-hz" in out.stderr and out.stdout == ""
+    for bad in (tmp_path / "w.pdf", tmp_path / "nowhere" / "w.png"):
+        out = _run(tmp_path / "c", "--plot", bad)
+        assert out.returncode == 2 and "--plot" in out.stderr and not bad.exists()
