@@ -127,14 +127,9 @@ def _gain_search(loop, restarts: int, max_iterations: int = 1500) -> dict:
     if reach <= 1.0:
         # necessary, not sufficient: is the maximal RPI set under switching models nonempty
         # inside the box and the input limits with that K?
-        from smpc_autopilot.invariant import maximal_rpi
+        from smpc_autopilot.invariant import switching_maximal_rpi
 
-        n = len(loop.state_box)
-        box = np.asarray(loop.state_box, float)
-        H = np.vstack([np.eye(n), -np.eye(n), K, -K])
-        h = np.concatenate([box, box, loop.u_max - loop.u_trim, loop.u_trim - loop.u_min])
-        acl = np.asarray(loop.A_grid, float) + np.asarray(loop.B_grid, float) @ K
-        invariant = maximal_rpi(acl, H, h, np.asarray(noise, float), box, max_steps=50)
+        invariant = switching_maximal_rpi(loop, K, loop.state_box, max_steps=50)
         found["maximal_rpi_with_best_K"] = {"converged": invariant.converged,
                                             "empty": invariant.empty,
                                             "steps": invariant.steps}

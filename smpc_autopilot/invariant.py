@@ -30,7 +30,7 @@ import numpy as np
 from scipy.optimize import linprog
 
 __all__ = ["InvariantSet", "maximal_rpi", "minimal_rpi_extent", "rpi_reach_over_box",
-           "search_rpi_gain", "terminal_rpi_obstruction"]
+           "search_rpi_gain", "switching_maximal_rpi", "terminal_rpi_obstruction"]
 
 
 @dataclass(frozen=True)
@@ -257,3 +257,20 @@ def search_rpi_gain(K0, A_grid, B_grid, noise, box, input_margin, restarts: int 
         if result.fun < best:
             best_k, best = result.x, float(result.fun)
     return best_k.reshape(K0.shape), best
+
+
+def switching_maximal_rpi(loop, K, box, max_steps: int = 50) -> InvariantSet:
+    """The maximal RPI set of ``u = K dx`` under the loop's grid models switching at every
+    step and its design noise, inside the state box ``|dx| <= box`` and the input limits
+    ``u_min - u_trim <= K dx <= u_max - u_trim`` (:func:`maximal_rpi`). ``loop`` is a
+    :class:`~smpc_autopilot.design.LoopDesign` (``A_grid, B_grid, u_min, u_max, u_trim`` and
+    ``info["noise_halfwidth_used"]``); ``box`` may differ from its own (how large a box a
+    gain could certify)."""
+    K = np.asarray(K, float)
+    box = np.asarray(box, float)
+    n = len(box)
+    H = np.vstack([np.eye(n), -np.eye(n), K, -K])
+    h = np.concatenate([box, box, loop.u_max - loop.u_trim, loop.u_trim - loop.u_min])
+    acl = np.asarray(loop.A_grid, float) + np.asarray(loop.B_grid, float) @ K
+    return maximal_rpi(acl, H, h, np.asarray(loop.info["noise_halfwidth_used"], float), box,
+                       max_steps=max_steps)
