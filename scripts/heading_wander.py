@@ -103,20 +103,9 @@ def main(argv=None) -> int:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     if args.plot is not None:
-        import os
-        import tempfile
-
         from campaigns.experiments.heading_wander import plot_wander
 
-        # drawn beside the target and renamed onto it: never half a PNG on disk
-        handle, partial = tempfile.mkstemp(suffix=".png", dir=args.plot.parent)
-        os.close(handle)
-        try:
-            plot_wander(list(zip(loaded, results)), partial)
-            os.replace(partial, args.plot)
-        finally:
-            if os.path.exists(partial):
-                os.unlink(partial)
+        plot_wander(list(zip(loaded, results)), args.plot)
     if args.json:
         print(json.dumps([r.to_dict() for r in results]))
     else:

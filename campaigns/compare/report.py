@@ -14,7 +14,6 @@ through a temporary file and ``os.replace``.
 from __future__ import annotations
 
 import dataclasses
-import os
 from pathlib import Path
 
 import matplotlib
@@ -27,7 +26,7 @@ from campaigns.compare.comparison import (Comparison, PairComparison, differing_
                                           table_rows, verdict)
 from campaigns.compare.align import PATH_WINDOW_M  # noqa: E402
 from campaigns.compare.align import deviation_profile  # noqa: E402
-from campaigns.sil.flight_log import atomic_write_text  # noqa: E402
+from campaigns.sil.flight_log import atomic_savefig, atomic_write_text  # noqa: E402
 
 __all__ = ["write_report", "pair_figure", "report_markdown"]
 
@@ -91,14 +90,10 @@ def pair_figure(comparison: Comparison, pair: PairComparison, path: Path) -> Pat
     fig.suptitle(f"run {pair.index} (seed {pair.seed}): {status}", fontsize=11,
                  color="black" if pair.passed else "tab:red")
     fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.png")
     try:
-        fig.savefig(tmp, dpi=90)
-        os.replace(tmp, path)
+        atomic_savefig(fig, path, dpi=90)
     finally:
         plt.close(fig)
-        if tmp.exists():
-            tmp.unlink()
     return path
 
 

@@ -228,6 +228,8 @@ def plot_wander(campaigns: list, path) -> None:
     import matplotlib.pyplot as plt
     from matplotlib import cm, colors
 
+    from campaigns.sil.flight_log import atomic_savefig
+
     speeds = [r.speed_scale for _, result in campaigns for r in result.runs]
     norm = colors.Normalize(min(speeds), max(speeds)) if speeds else colors.Normalize(0.7, 1.3)
     fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.6))
@@ -262,5 +264,7 @@ def plot_wander(campaigns: list, path) -> None:
     right.grid(True, alpha=0.3)
     right.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        atomic_savefig(fig, path, dpi=110)   # never half a PNG on disk
+    finally:
+        plt.close(fig)

@@ -104,6 +104,19 @@ def atomic_write_text(path: str | Path, text: str) -> None:
             tmp.unlink()
 
 
+def atomic_savefig(fig, path: str | Path, dpi: int) -> None:
+    """Save a matplotlib figure to ``path`` through a temporary file and ``os.replace``
+    (never half a PNG on disk), as :func:`atomic_write_text` does for text."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp{path.suffix}")
+    try:
+        fig.savefig(tmp, dpi=dpi)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
 def read_log(path: str | Path) -> FlightLog:
     """Read a log written by :meth:`FlightLog.write_csv`."""
     path = Path(path)
