@@ -9,7 +9,11 @@
 * ``bare_jsbsim``: the same trimmed aircraft in its ``FGFDMExec`` stepped ``fdm.run()`` the
   same number of times with a constant command and nothing else (no battery, no state
   reads, no divergence checks);
-* ``sil_over_bare``: the ratio of the two wall times, what the loop costs over JSBSim;
+* ``sil_over_bare``: the ratio of the two wall times, what the flight costs over JSBSim;
+* ``loop_without_autopilot_over_bare``: the loop alone (first tick to last, the log's wall
+  clock) less the autopilot's steps, over the bare stepping; ``flight_setup_s`` is what the
+  flight spends around the loop (the plant's load and trim, the autopilot's construction),
+  counted in ``flight_without_autopilot_over_bare``;
 * ``jsbsim_in_flight_over_bare``: the same flight once more with each ``fdm.run()`` timed,
   their sum over the bare stepping's (both timed the same way): JSBSim's own step costs
   more between the autopilot's and the guidance's Python (their data evict its caches), a
@@ -149,6 +153,7 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
     sim = float(log["time_s"][-1])
     steps = int(round(sim / PLANT_DT_S))
     compute = float(log["compute_s"].sum())
+    loop_s = float(log["wall_s"][-1])      # the last row's: the loop ends at it
     stepped = log["qp_solves"] > 0         # rows where the autopilot stepped, and how often
     per_step = log["compute_s"][stepped] / log["qp_solves"][stepped]
     if per_step.size == 0:
@@ -172,9 +177,16 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
         "autopilot_step_median_ms": float(np.median(per_step) * 1e3),
         "autopilot_step_p99_ms": float(np.percentile(per_step, 99) * 1e3),
         "autopilot_step_max_ms": float(np.max(per_step) * 1e3),
+        # the loop from its first tick to its last (the log's wall clock), and what the
+        # flight spends before and after it: the plant's load and trim, the autopilot's
+        # construction, the log's copy (bare stepping has none of these)
+        "loop_s": loop_s,
+        "flight_setup_s": sil_wall - loop_s,
         # plant + battery + guidance + heading loop + log: the loop without its QPs
-        "loop_without_autopilot_s": sil_wall - compute,
-        "loop_without_autopilot_over_bare": (sil_wall - compute) / bare,
+        "loop_without_autopilot_s": loop_s - compute,
+        "loop_without_autopilot_over_bare": (loop_s - compute) / bare,
+        # the same with the flight's setup counted in (the figure of earlier stops)
+        "flight_without_autopilot_over_bare": (sil_wall - compute) / bare,
         "bare_jsbsim_wall_s": bare,
         "bare_jsbsim_steps_per_s": steps / bare,
         "sil_over_bare": sil_wall / bare,

@@ -38,6 +38,7 @@ hard (E has no column for them) are the first-step input rows, which ``v_0`` can
 from __future__ import annotations
 
 import time
+import weakref
 from dataclasses import dataclass
 from typing import Callable, Protocol
 
@@ -492,11 +493,36 @@ class SoftLoopQP:
         return float(np.max(sol.v[self.nv:], initial=0.0)) if sol.ok else float("inf")
 
 
+#: :func:`estimate_multiplier_bound`'s results in this process, by (id of the design,
+#: draws, box fraction, seed), each beside a weak reference to its design (an id is reused
+#: once its object is gone; the reference tells).
+_MULTIPLIER_BOUNDS: dict = {}
+
+
 def estimate_multiplier_bound(design, draws: int = 64, box_fraction: float = 0.3,
                               seed: int = 0) -> float:
     """Largest multiplier of the hard QP's design rows (scaled cost units) over ``draws``
     feasible deviations drawn uniformly in ``box_fraction`` times the state box (seeded):
-    the exact penalty must exceed it. Falls back to 1 when no draw is feasible."""
+    the exact penalty must exceed it. Falls back to 1 when no draw is feasible.
+
+    A function of the design and the arguments alone (its own QP, a seeded draw), so it is
+    computed once per design object in a process: every run of a campaign builds its
+    autopilot from the same design, and the 64 solves cost about 35 ms a loop."""
+    key = (id(design), int(draws), float(box_fraction), int(seed))
+    known = _MULTIPLIER_BOUNDS.get(key)
+    if known is not None and known[0]() is design:
+        return known[1]
+    bound = _estimate_multiplier_bound(design, draws, box_fraction, seed)
+    for stale in [k for k, (ref, _) in _MULTIPLIER_BOUNDS.items() if ref() is None]:
+        del _MULTIPLIER_BOUNDS[stale]
+    try:
+        _MULTIPLIER_BOUNDS[key] = (weakref.ref(design), bound)
+    except TypeError:  # an object without weak references (a test's plain namespace)
+        pass
+    return bound
+
+
+def _estimate_multiplier_bound(design, draws: int, box_fraction: float, seed: int) -> float:
     qp = LoopQP(design, "piqp")
     rng = np.random.default_rng(seed)
     box = np.asarray(design.state_box, float)

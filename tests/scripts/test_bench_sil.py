@@ -16,6 +16,12 @@ def test_a_short_flight_gives_every_ratio():
     for key in ("real_time_factor", "loop_without_autopilot_over_bare", "sil_over_bare",
                 "jsbsim_in_flight_over_bare", "bare_jsbsim_wall_s"):
         assert result[key] > 0.0, key
+    # the loop is inside the flight, the setup around it: both positive, summing to it
+    assert 0.0 < result["loop_s"] < result["sil_wall_s"]
+    assert result["flight_setup_s"] > 0.0
+    assert result["loop_s"] + result["flight_setup_s"] == pytest.approx(result["sil_wall_s"])
+    assert result["flight_without_autopilot_over_bare"] > \
+        result["loop_without_autopilot_over_bare"]
     assert "scaling" not in result          # scaling_runs = 0
 
 

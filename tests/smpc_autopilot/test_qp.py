@@ -178,3 +178,30 @@ def test_a_registered_backend_serves_the_loop_qp(small_design):
     finally:
         qp_module._REGISTRY.pop("zero-double")
         qp_module.BACKENDS = tuple(qp_module._REGISTRY)
+
+
+def test_the_multiplier_bound_is_computed_once_per_design(small_design, monkeypatch):
+    """Every run's autopilot asks for its loops' exact-penalty bound: the 64 solves run once
+    per design object in a process, the same number each time; a copy of the design (another
+    object) gets its own computation, equal to the first."""
+    import copy
+
+    from smpc_autopilot import qp as qp_module
+
+    loop = small_design.lateral
+    calls = []
+    inner = qp_module._estimate_multiplier_bound
+
+    def counted(*args):
+        calls.append(args[0])
+        return inner(*args)
+
+    monkeypatch.setattr(qp_module, "_estimate_multiplier_bound", counted)
+    qp_module._MULTIPLIER_BOUNDS.clear()
+    first = qp_module.estimate_multiplier_bound(loop)
+    assert qp_module.estimate_multiplier_bound(loop) == first
+    assert calls == [loop]
+    assert qp_module.estimate_multiplier_bound(loop, draws=8) > 0  # other arguments: computed
+    twin = copy.deepcopy(loop)
+    assert qp_module.estimate_multiplier_bound(twin) == first
+    assert len(calls) == 3 and calls[-1] is twin
