@@ -371,37 +371,14 @@ class Plant:
          phi, vt_fps, vn_fps, ve_fps, vd_fps, throttle, elevon_left, elevon_right, rpm,
          torque_ftlb) = [read() for read in self._read_state]
         north, east, _ = self._frame.to_ned(lat, lon)  # at home's height, as the missions
+        battery = self.battery
+        # positional, in PlantState's field order (29 keywords cost a microsecond a read)
         return PlantState(
-            time_s=time_s,
-            u_mps=u_fps * m,
-            v_mps=v_fps * m,
-            w_mps=w_fps * m,
-            alpha_rad=alpha,
-            beta_rad=beta,
-            theta_rad=theta,
-            q_radps=q,
-            h_m=h_sl_ft * m,
-            p_radps=p,
-            r_radps=r,
-            phi_rad=phi,
-            psi_rad=psi - 2.0 * math.pi if psi > math.pi else psi,
-            north_m=north,
-            east_m=east,
-            lat_deg=lat,
-            lon_deg=lon,
-            airspeed_mps=vt_fps * m,
-            v_north_mps=vn_fps * m,
-            v_east_mps=ve_fps * m,
-            v_down_mps=vd_fps * m,
-            throttle=throttle,
-            elevon_left=elevon_left,
-            elevon_right=elevon_right,
-            propeller_rpm=rpm,
-            propeller_torque_nm=-torque_ftlb * P.NM_PER_FTLB,
-            battery_soc_pct=self.battery.soc_pct,
-            battery_current_a=self.battery.current_a,
-            battery_voltage_v=self.battery.voltage_v,
-        )
+            time_s, u_fps * m, v_fps * m, w_fps * m, alpha, beta, theta, q, h_sl_ft * m,
+            p, r, phi, psi - 2.0 * math.pi if psi > math.pi else psi, north, east, lat, lon,
+            vt_fps * m, vn_fps * m, ve_fps * m, vd_fps * m, throttle, elevon_left,
+            elevon_right, rpm, -torque_ftlb * P.NM_PER_FTLB, battery.soc_pct,
+            battery.current_a, battery.voltage_v)
 
     @property
     def trim_command(self) -> Command:

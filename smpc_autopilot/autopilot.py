@@ -38,7 +38,7 @@ autopilot knows nothing of JSBSim.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -55,9 +55,9 @@ __all__ = ["AttitudeReference", "LoopStepRecord", "AutopilotOutput",
            "loop_controllers"]
 
 
-@dataclass(frozen=True)
-class AttitudeReference:
-    """References from guidance and the heading loop (SI)."""
+class AttitudeReference(NamedTuple):
+    """References from guidance and the heading loop (SI); a named tuple, built every
+    control step."""
 
     u_ref_mps: float
     h_ref_m: float

@@ -58,9 +58,15 @@ def kind_of(fallback_kind: str) -> str:
                          f"of {sorted(_FALLBACK_KINDS)}") from None
 
 
+#: ``LoopStepRecord.fallback_kind`` -> log code (one lookup: every log row takes two).
+_FALLBACK_CODES = {fallback: KIND_CODES[kind] for fallback, kind in _FALLBACK_KINDS.items()}
+
+
 def kind_code(fallback_kind: str) -> int:
-    """The log code (:data:`KIND_CODES`) of a ``LoopStepRecord.fallback_kind``."""
-    return KIND_CODES[kind_of(fallback_kind)]
+    """The log code (:data:`KIND_CODES`) of a ``LoopStepRecord.fallback_kind``; raises as
+    :func:`kind_of` for one it does not know."""
+    code = _FALLBACK_CODES.get(fallback_kind)
+    return KIND_CODES[kind_of(fallback_kind)] if code is None else code
 
 
 def empty_counts() -> dict:
@@ -79,8 +85,10 @@ class LoopStepCounts:
 
     def add(self, output) -> None:
         """Count one autopilot step (an ``AutopilotOutput``: both loops)."""
-        self._long[kind_of(output.longitudinal.fallback_kind)] += 1
-        self._lat[kind_of(output.lateral.fallback_kind)] += 1
+        kinds = _FALLBACK_KINDS
+        lon, lat = output.longitudinal.fallback_kind, output.lateral.fallback_kind
+        self._long[kinds[lon] if lon in kinds else kind_of(lon)] += 1
+        self._lat[kinds[lat] if lat in kinds else kind_of(lat)] += 1
 
     @property
     def steps(self) -> int:
