@@ -71,8 +71,7 @@ OUTSIDE_DOMAIN = "OUTSIDE_DOMAIN"
 QP_STATUS_CODES = {"solved": 0, "failed": 1, "outside_domain": 2}
 
 
-@dataclass(frozen=True)
-class LoopStepRecord:
+class LoopStepRecord(NamedTuple):
     """One loop's step: QP status, iterations, solve time (build + solve, s), whether a
     fallback was applied (``fallback_kind``: ``""`` the hard QP served the step,
     ``"soft_qp"``, ``"linear_feedback"``), the applied input about the reference's

@@ -40,7 +40,7 @@ from __future__ import annotations
 import time
 import weakref
 from dataclasses import dataclass
-from typing import Callable, Protocol
+from typing import Callable, NamedTuple, Protocol
 
 import numpy as np
 
@@ -77,10 +77,10 @@ class QPData:
     abs_count: int | None = None
 
 
-@dataclass(frozen=True)
-class QPSolution:
+class QPSolution(NamedTuple):
     """One solve: ``v`` (the decision sequence), status text, success flag, iterations and
-    the wall time of update + solve in s."""
+    the wall time of update + solve in s. A named tuple, as the autopilot's step records:
+    one or more are built every control step."""
 
     v: np.ndarray
     status: str
@@ -139,7 +139,7 @@ class LoopQP:
         self._R = np.ascontiguousarray(np.hstack(
             [self._Gx] + ([self._Gax] if self._has_abs else [])
             + ([self._Gu] if self._Gu is not None else [])))
-        self._du_zero = None if self._Gu is None else np.zeros(self._Gu.shape[1])
+        self._z = np.zeros(self._R.shape[1])  # [dx; |dx|; du_trim], refilled per step
         self._extra = np.zeros(self.G.shape[0] - self.m_design)
         lo = np.asarray(design.v_lo, float)
         hi = np.asarray(design.v_hi, float)
@@ -175,7 +175,9 @@ class LoopQP:
             C[:self.m_design] = self.G[:self.m_design]
             C[self.m_design:self.m_design + self.nv, :self.nv] = I
             C[self.m_design + self.nv:, :self.nv] = -I
-            self._free = (np.ascontiguousarray(C), np.concatenate([hi, -lo]))
+            # (C, [rhs; hi; -lo] with the rhs part filled per step, a buffer for [v; |v|])
+            self._free = (np.ascontiguousarray(C),
+                          np.concatenate([np.zeros(self.m_design), hi, -lo]), np.zeros(ny))
 
     def linear_term(self, dx: np.ndarray) -> np.ndarray:
         c = self._c
@@ -185,24 +187,33 @@ class LoopQP:
         return c
 
     def rhs(self, dx: np.ndarray, du_trim: np.ndarray | None = None) -> np.ndarray:
-        """``h - G_x dx - G_ax |dx| - G_u du_trim`` (then zeros for the |v| <= t rows)."""
-        parts = [dx]
+        """``h - G_x dx - G_ax |dx| - G_u du_trim`` (then zeros for the |v| <= t rows); a
+        new array (a backend may keep it), ``[dx; |dx|; du_trim]`` gathered in a buffer."""
+        n, z = self.n, self._z
+        z[:n] = dx
         if self._has_abs:
-            parts.append(np.abs(dx))
+            np.abs(dx, out=z[n:2 * n])
         if self._Gu is not None:
             # input limits about a scheduled trim
-            parts.append(self._du_zero if du_trim is None else du_trim)
-        r = self._h - self._R @ (np.concatenate(parts) if len(parts) > 1 else dx)
-        return np.concatenate((r, self._extra)) if self._extra.size else r
+            z[z.size - self._Gu.shape[1]:] = 0.0 if du_trim is None else du_trim
+        if not self._extra.size:
+            return self._h - self._R @ z
+        out = np.empty(self.G.shape[0])
+        np.subtract(self._h, self._R @ z, out=out[:self.m_design])
+        out[self.m_design:] = 0.0
+        return out
 
     def _unconstrained(self, dx: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
-        """The unconstrained optimum ``v* = M dx`` if it meets every row and bound, else None."""
+        """The unconstrained optimum ``v* = M dx`` if it meets every row and bound, else None
+        (a buffer of this QP's, valid until the next call: the caller copies what it keeps)."""
         if self._free is None:
             return None
-        C, bounds = self._free
-        v = self.free_map @ dx
-        y = np.concatenate((v, np.abs(v[:self.nt]))) if self.with_t else v
-        if (C @ y <= np.concatenate((rhs[:self.m_design], bounds))).all():
+        C, limits, y = self._free
+        np.matmul(self.free_map, dx, out=y[:self.nv])
+        if self.with_t:
+            np.abs(y[:self.nt], out=y[self.nv:])
+        limits[:self.m_design] = rhs[:self.m_design]
+        if (C @ y <= limits).all():
             return y
         return None
 
