@@ -12,8 +12,9 @@
 * ``sil_over_bare``: the ratio of the two wall times, what the flight costs over JSBSim;
 * ``loop_without_autopilot_over_bare``: the loop alone (first tick to last, the log's wall
   clock) less the autopilot's steps, over the bare stepping; ``flight_setup_s`` is what the
-  flight spends around the loop (the plant's load and trim, the autopilot's construction),
-  counted in ``flight_without_autopilot_over_bare``;
+  flight spends around the loop (the plant's load and trim, the guidance's and the
+  autopilot's construction, the log's copy), counted in
+  ``flight_without_autopilot_over_bare``;
 * ``jsbsim_in_flight_over_bare``: the same flight once more with each ``fdm.run()`` timed,
   their sum over the bare stepping's (both timed the same way): JSBSim's own step costs
   more between the autopilot's and the guidance's Python (their data evict its caches), a
@@ -178,8 +179,8 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
         "autopilot_step_p99_ms": float(np.percentile(per_step, 99) * 1e3),
         "autopilot_step_max_ms": float(np.max(per_step) * 1e3),
         # the loop from its first tick to its last (the log's wall clock), and what the
-        # flight spends before and after it: the plant's load and trim, the autopilot's
-        # construction, the log's copy (bare stepping has none of these)
+        # flight spends before and after it: the plant's load and trim, the guidance's and
+        # the autopilot's construction, the log's copy (bare stepping has none of these)
         "loop_s": loop_s,
         "flight_setup_s": sil_wall - loop_s,
         # plant + battery + guidance + heading loop + log: the loop without its QPs

@@ -190,6 +190,8 @@ class LoopQP:
         """``h - G_x dx - G_ax |dx| - G_u du_trim`` (then zeros for the |v| <= t rows); a
         new array (a backend may keep it), ``[dx; |dx|; du_trim]`` gathered in a buffer."""
         n, z = self.n, self._z
+        if len(dx) != n:  # the buffer would broadcast what a product would refuse
+            raise ValueError(f"dx: expected {n} values, got {len(dx)}")
         z[:n] = dx
         if self._has_abs:
             np.abs(dx, out=z[n:2 * n])
@@ -516,9 +518,13 @@ def estimate_multiplier_bound(design, draws: int = 64, box_fraction: float = 0.3
     feasible deviations drawn uniformly in ``box_fraction`` times the state box (seeded):
     the exact penalty must exceed it. Falls back to 1 when no draw is feasible.
 
-    A function of the design and the arguments alone (its own QP, a seeded draw), so it is
-    computed once per design object in a process: every run of a campaign builds its
-    autopilot from the same design, and the 64 solves cost about 35 ms a loop."""
+    A function of the design and the arguments alone (its own QP, a seeded draw), so for an
+    integer seed it is computed once per design object in a process: every run of a
+    campaign builds its autopilot from the same design, and the 64 solves cost about 35 ms
+    a loop. A design is not to be changed in place (its record is frozen; its arrays are
+    taken as they were at the first call)."""
+    if not isinstance(seed, (int, np.integer)):  # None, a Generator: a draw of its own
+        return _estimate_multiplier_bound(design, draws, box_fraction, seed)
     key = (id(design), int(draws), float(box_fraction), int(seed))
     known = _MULTIPLIER_BOUNDS.get(key)
     if known is not None and known[0]() is design:
@@ -533,7 +539,7 @@ def estimate_multiplier_bound(design, draws: int = 64, box_fraction: float = 0.3
     return bound
 
 
-def _estimate_multiplier_bound(design, draws: int, box_fraction: float, seed: int) -> float:
+def _estimate_multiplier_bound(design, draws: int, box_fraction: float, seed) -> float:
     qp = LoopQP(design, "piqp")
     rng = np.random.default_rng(seed)
     box = np.asarray(design.state_box, float)

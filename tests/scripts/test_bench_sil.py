@@ -18,6 +18,7 @@ def test_a_short_flight_gives_every_ratio():
         assert result[key] > 0.0, key
     # the loop is inside the flight, the setup around it: both positive, summing to it
     assert 0.0 < result["loop_s"] < result["sil_wall_s"]
+    assert result["loop_s"] > result["autopilot_s"]  # the autopilot's steps are in the loop
     assert result["flight_setup_s"] > 0.0
     assert result["loop_s"] + result["flight_setup_s"] == pytest.approx(result["sil_wall_s"])
     assert result["flight_without_autopilot_over_bare"] > \

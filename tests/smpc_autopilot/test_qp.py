@@ -205,3 +205,13 @@ def test_the_multiplier_bound_is_computed_once_per_design(small_design, monkeypa
     twin = copy.deepcopy(loop)
     assert qp_module.estimate_multiplier_bound(twin) == first
     assert len(calls) == 3 and calls[-1] is twin
+    # a seed that is not an integer is a draw of its own, never cached
+    qp_module.estimate_multiplier_bound(loop, seed=np.random.default_rng(1))
+    qp_module.estimate_multiplier_bound(loop, seed=np.random.default_rng(1))
+    assert len(calls) == 5
+
+
+def test_the_rhs_refuses_a_deviation_of_the_wrong_length(small_design):
+    loop = small_design.lateral
+    with pytest.raises(ValueError, match=f"expected {loop.n} values"):
+        LoopQP(loop, "piqp").rhs(np.zeros(loop.n + 1))
