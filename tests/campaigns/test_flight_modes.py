@@ -53,6 +53,8 @@ def test_auto_is_the_mission_guidance_bit_for_bit():
     commanded = Flight().fly(200.0)
     assert plain.references[-1].done
     assert commanded.references == plain.references
+    # named tuples compare as tuples: the records must be the same type too
+    assert {type(r) for r in commanded.references} == {type(r) for r in plain.references}
     assert commanded.track == plain.track
     assert commanded.steer.mode is FlightMode.AUTO
 

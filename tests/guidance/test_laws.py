@@ -41,7 +41,7 @@ def test_paper_is_the_waypoint_guidance_and_heading_loop_bit_for_bit():
         ref_b = guidance.update(nav_b)
         phi_b = loop.update(ref_b.psi_ref_rad, nav_b.heading_rad, ref_b.turn_rate_ref_radps,
                             nav_b.airspeed_mps)
-        assert ref_a == ref_b
+        assert ref_a == ref_b and type(ref_a) is type(ref_b)  # named tuples: same type too
         assert adapter.phi_ref_rad == phi_b
         if ref_a.done:
             break
