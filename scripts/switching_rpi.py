@@ -13,7 +13,17 @@ the maximal RPI set's iteration under switching models inside the box and the in
 (:func:`smpc_autopilot.invariant.switching_maximal_rpi`): converged (a certificate for
 that K and box), empty (none exists for them) or neither within ``--max-steps``. Each
 ``--box-scale STATE=S`` multiplies that state's half-width by S. The iteration's LPs can take
-tens of minutes. Bad input exits 2 with one line.
+tens of minutes.
+
+    python scripts/switching_rpi.py --loop lateral --ellipsoid [--lmi-gain]
+        [--widen p,r] [--gain-json design.json] [--box-scale ...] [--json]
+
+``--ellipsoid`` instead asks how far the box must be widened for a robustly invariant
+ellipsoid under the same switching models, noise and input margins
+(:func:`smpc_autopilot.invariant_ellipsoid.invariant_ellipsoid`, semidefinite programs, a
+minute or two): a sufficient certificate, so its scale is an upper bound on the widening a
+certificate needs. ``--lmi-gain`` designs K with the ellipsoid; ``--widen`` names the states
+widened (default all; the others keep their box). Bad input exits 2 with one line.
 """
 
 from __future__ import annotations
@@ -54,11 +64,21 @@ def main(argv=None) -> int:
     p.add_argument("--max-steps", type=int, default=40)
     p.add_argument("--settings", type=Path, default=None,
                    help="TOML file with an [smpc] table (a campaign.toml is one)")
+    p.add_argument("--ellipsoid", action="store_true",
+                   help="the smallest widening with a robustly invariant ellipsoid")
+    p.add_argument("--lmi-gain", action="store_true",
+                   help="with --ellipsoid: design K with the ellipsoid")
+    p.add_argument("--widen", default=None, metavar="STATE[,STATE...]",
+                   help="with --ellipsoid: the states widened (default all)")
     p.add_argument("--json", action="store_true")
     try:
         args = p.parse_args(argv)
         if args.max_steps < 1:
             raise UsageError("--max-steps must be at least 1")
+        if (args.lmi_gain or args.widen is not None) and not args.ellipsoid:
+            raise UsageError("--lmi-gain and --widen go with --ellipsoid")
+        if args.lmi_gain and args.gain_json is not None:
+            raise UsageError("--lmi-gain designs K: it takes no --gain-json")
         best_k = None
         if args.gain_json is not None:
             try:
@@ -85,6 +105,14 @@ def main(argv=None) -> int:
 
         loop = getattr(design_smpc(settings), args.loop)
         scales = _scales(args.box_scale, tuple(loop.states))
+        widened = None
+        if args.widen is not None:
+            names = [name.strip() for name in args.widen.split(",")]
+            unknown = [name for name in names if name not in loop.states]
+            if unknown or not names:
+                raise UsageError(f"--widen: expected states among {', '.join(loop.states)}, "
+                                 f"got {args.widen!r}")
+            widened = [loop.states.index(name) for name in names]
     except UsageError as exc:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
@@ -103,6 +131,9 @@ def main(argv=None) -> int:
     margin = np.minimum(loop.u_max - loop.u_trim, loop.u_trim - loop.u_min)
     reach = rpi_reach_over_box(K, loop.A_grid, loop.B_grid, loop.info["noise_halfwidth_used"],
                                box, margin)
+    if args.ellipsoid:
+        return _ellipsoid(args, loop, None if args.lmi_gain else K, box, margin, widened,
+                          reach)
     t0 = time.perf_counter()
     invariant = switching_maximal_rpi(loop, K, box, max_steps=args.max_steps)
     result = {"loop": args.loop, "gain": "design" if best_k is None else str(args.gain_json),
@@ -119,6 +150,50 @@ def main(argv=None) -> int:
         print(f"{args.loop}, {result['gain']} K, box {result['box']}: fixed-model reach "
               f"{reach:.3f}; switching maximal RPI {verdict} ({invariant.steps} steps, "
               f"{len(invariant.h)} rows, {result['time_s']:.1f} s)")
+    return 0
+
+
+def _ellipsoid(args, loop, K, box, margin, widened, reach) -> int:
+    """``--ellipsoid``: the certificate's scale, printed (module docstring)."""
+    import numpy as np
+
+    from smpc_autopilot.invariant_ellipsoid import invariance_violation, invariant_ellipsoid
+
+    noise = loop.info["noise_halfwidth_used"]
+    t0 = time.perf_counter()
+    cert = invariant_ellipsoid(loop.A_grid, loop.B_grid, noise, box, margin, K,
+                               scaled_states=widened)
+    states = list(loop.states)
+    gain = ("LMI" if K is None else "design" if args.gain_json is None
+            else str(args.gain_json))
+    result = {"loop": args.loop, "method": "ellipsoid", "gain": gain,
+              "box": dict(zip(states, box.tolist())),
+              "widened": [states[j] for j in (widened if widened is not None
+                                              else range(len(states)))],
+              "found": cert.found, "scale": cert.scale if cert.found else None,
+              "contraction": cert.contraction if cert.found else None,
+              "half_width_over_box": (dict(zip(states, cert.half_width_over_box.tolist()))
+                                      if cert.found else None),
+              "K": np.asarray(cert.K).tolist() if cert.found or K is not None else None,
+              # the given K's fixed-model reach: a lower bound of the widening it needs
+              "fixed_model_reach": reach if K is not None else None,
+              "sampled_violation": (invariance_violation(cert, loop.A_grid, loop.B_grid, noise)
+                                    if cert.found else None),
+              "solves": cert.solves, "time_s": time.perf_counter() - t0}
+    if args.json:
+        print(json.dumps(result))
+    elif cert.found:
+        widths = ", ".join(f"{k} {v:.2f}" for k, v in result["half_width_over_box"].items())
+        print(f"{args.loop}, {gain} K: a robustly invariant ellipsoid fits the box widened "
+              f"{cert.scale:.2f} x in {', '.join(result['widened'])} (half-widths over the "
+              f"box: {widths}; lambda {cert.contraction:.3f}; {cert.solves} SDPs, "
+              f"{result['time_s']:.0f} s)")
+    else:
+        kept = [name for name in states if name not in result["widened"]]
+        print(f"{args.loop}, {gain} K: no robustly invariant ellipsoid at any widening of "
+              f"{', '.join(result['widened'])} with the inputs inside their margins"
+              + (f" and {', '.join(kept)} inside the box" if kept else "")
+              + f" ({cert.solves} SDPs, {result['time_s']:.0f} s)")
     return 0
 
 

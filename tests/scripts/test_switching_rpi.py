@@ -36,6 +36,28 @@ def test_the_design_gain_one_step_in_and_a_given_gain_in_a_widened_box(tmp_path)
     assert widened["fixed_model_reach"] <= design["fixed_model_reach"]
 
 
+def test_the_ellipsoid_certificate_of_the_lateral_loop():
+    """With K designed by the LMI, a robustly invariant ellipsoid exists once the lateral
+    box is widened (a sufficient certificate: sampled on its surface it holds); with the
+    design's own K none fits the aileron's margin at any widening; widening only p and r,
+    a state kept at its box must hold too."""
+    out = _run("--loop", "lateral", "--ellipsoid", "--lmi-gain", "--json")
+    assert out.returncode == 0, out.stderr
+    lmi = json.loads(out.stdout)
+    assert lmi["found"] and lmi["gain"] == "LMI" and lmi["widened"] == ["v", "p", "r", "phi"]
+    assert lmi["scale"] > 1.0                      # not within Table III's box
+    assert lmi["sampled_violation"] <= 1e-6
+    assert max(lmi["half_width_over_box"].values()) == pytest.approx(lmi["scale"], rel=1e-4)
+    out = _run("--loop", "lateral", "--ellipsoid", "--json")
+    assert out.returncode == 0, out.stderr
+    design = json.loads(out.stdout)
+    assert not design["found"] and design["scale"] is None and design["gain"] == "design"
+    assert design["fixed_model_reach"] > 1.0
+    out = _run("--loop", "lateral", "--ellipsoid", "--lmi-gain", "--widen", "p,r")
+    assert out.returncode == 0, out.stderr
+    assert "lateral, LMI K" in out.stdout and "p, r" in out.stdout
+
+
 @pytest.mark.parametrize("args, words", [
     (["--loop", "lateral", "--box-scale", "q=2"], "--box-scale"),
     (["--loop", "lateral", "--box-scale", "p=-1"], "positive"),
@@ -44,6 +66,11 @@ def test_the_design_gain_one_step_in_and_a_given_gain_in_a_widened_box(tmp_path)
     (["--loop", "lateral", "--gain-json", "{missing}"], "cannot read"),
     (["--loop", "lateral", "--gain-json", "{nokey}"], "best_K"),
     (["--loop", "lateral", "--gain-json", "{shape}", "--max-steps", "1"], "needs"),
+    (["--loop", "lateral", "--lmi-gain"], "--ellipsoid"),
+    (["--loop", "lateral", "--widen", "p"], "--ellipsoid"),
+    (["--loop", "lateral", "--ellipsoid", "--widen", "q"], "--widen"),
+    (["--loop", "lateral", "--ellipsoid", "--lmi-gain", "--gain-json", "{nokey}"],
+     "--gain-json"),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, args, words):
     (tmp_path / "nokey.json").write_text("{}")
