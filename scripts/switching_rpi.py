@@ -61,7 +61,8 @@ def main(argv=None) -> int:
     p.add_argument("--gain-json", type=Path, default=None,
                    help="JSON of design_smpc.py --search-gain N --json (default: the design's K)")
     p.add_argument("--box-scale", action="append", default=[], metavar="STATE=S")
-    p.add_argument("--max-steps", type=int, default=40)
+    p.add_argument("--max-steps", type=int, default=None,
+                   help="of the maximal-RPI iteration (default 40; not with --ellipsoid)")
     p.add_argument("--settings", type=Path, default=None,
                    help="TOML file with an [smpc] table (a campaign.toml is one)")
     p.add_argument("--ellipsoid", action="store_true",
@@ -73,6 +74,9 @@ def main(argv=None) -> int:
     p.add_argument("--json", action="store_true")
     try:
         args = p.parse_args(argv)
+        if args.max_steps is not None and args.ellipsoid:
+            raise UsageError("--max-steps is the maximal-RPI iteration's: not with --ellipsoid")
+        args.max_steps = 40 if args.max_steps is None else args.max_steps
         if args.max_steps < 1:
             raise UsageError("--max-steps must be at least 1")
         if (args.lmi_gain or args.widen is not None) and not args.ellipsoid:
@@ -109,7 +113,7 @@ def main(argv=None) -> int:
         if args.widen is not None:
             names = [name.strip() for name in args.widen.split(",")]
             unknown = [name for name in names if name not in loop.states]
-            if unknown or not names:
+            if unknown:
                 raise UsageError(f"--widen: expected states among {', '.join(loop.states)}, "
                                  f"got {args.widen!r}")
             widened = [loop.states.index(name) for name in names]
@@ -129,11 +133,10 @@ def main(argv=None) -> int:
     box = np.array([loop.state_box[i] * scales.get(name, 1.0)
                     for i, name in enumerate(loop.states)])
     margin = np.minimum(loop.u_max - loop.u_trim, loop.u_trim - loop.u_min)
+    if args.ellipsoid:
+        return _ellipsoid(args, loop, None if args.lmi_gain else K, box, margin, widened)
     reach = rpi_reach_over_box(K, loop.A_grid, loop.B_grid, loop.info["noise_halfwidth_used"],
                                box, margin)
-    if args.ellipsoid:
-        return _ellipsoid(args, loop, None if args.lmi_gain else K, box, margin, widened,
-                          reach)
     t0 = time.perf_counter()
     invariant = switching_maximal_rpi(loop, K, box, max_steps=args.max_steps)
     result = {"loop": args.loop, "gain": "design" if best_k is None else str(args.gain_json),
@@ -153,16 +156,18 @@ def main(argv=None) -> int:
     return 0
 
 
-def _ellipsoid(args, loop, K, box, margin, widened, reach) -> int:
+def _ellipsoid(args, loop, K, box, margin, widened) -> int:
     """``--ellipsoid``: the certificate's scale, printed (module docstring)."""
     import numpy as np
 
+    from smpc_autopilot.invariant import rpi_reach_over_box
     from smpc_autopilot.invariant_ellipsoid import invariance_violation, invariant_ellipsoid
 
     noise = loop.info["noise_halfwidth_used"]
     t0 = time.perf_counter()
     cert = invariant_ellipsoid(loop.A_grid, loop.B_grid, noise, box, margin, K,
                                scaled_states=widened)
+    seconds = time.perf_counter() - t0
     states = list(loop.states)
     gain = ("LMI" if K is None else "design" if args.gain_json is None
             else str(args.gain_json))
@@ -176,10 +181,12 @@ def _ellipsoid(args, loop, K, box, margin, widened, reach) -> int:
                                       if cert.found else None),
               "K": np.asarray(cert.K).tolist() if cert.found or K is not None else None,
               # the given K's fixed-model reach: a lower bound of the widening it needs
-              "fixed_model_reach": reach if K is not None else None,
+              "fixed_model_reach": (None if K is None else rpi_reach_over_box(
+                  K, loop.A_grid, loop.B_grid, noise, box, margin)),
+              "lmi_min_eigenvalue": cert.lmi_min_eigenvalue if cert.found else None,
               "sampled_violation": (invariance_violation(cert, loop.A_grid, loop.B_grid, noise)
                                     if cert.found else None),
-              "solves": cert.solves, "time_s": time.perf_counter() - t0}
+              "solves": cert.solves, "time_s": seconds}
     if args.json:
         print(json.dumps(result))
     elif cert.found:
@@ -190,10 +197,11 @@ def _ellipsoid(args, loop, K, box, margin, widened, reach) -> int:
               f"{result['time_s']:.0f} s)")
     else:
         kept = [name for name in states if name not in result["widened"]]
-        print(f"{args.loop}, {gain} K: no robustly invariant ellipsoid at any widening of "
-              f"{', '.join(result['widened'])} with the inputs inside their margins"
+        print(f"{args.loop}, {gain} K: no robustly invariant ellipsoid found, at any widening "
+              f"of {', '.join(result['widened'])}, with the inputs inside their margins"
               + (f" and {', '.join(kept)} inside the box" if kept else "")
-              + f" ({cert.solves} SDPs, {result['time_s']:.0f} s)")
+              + f", for the {cert.solves} contractions tried (not a proof that none exists; "
+              f"{result['time_s']:.0f} s)")
     return 0
 
 

@@ -22,7 +22,8 @@ the scaled states, ``<= b_j^2`` for the others) and the inputs inside their marg
 compiled once); lambda is swept on a grid and refined by golden section.
 
 A certificate at scale s proves that a terminal set robustly invariant under that K fits
-the box widened s times; no certificate proves nothing (an ellipsoid is one shape among
+the box widened s times (the LMIs are solved with a small margin and checked again in numpy
+at the solution); none found on the contraction grid proves nothing (an ellipsoid is one shape among
 many: the polytopic maximal RPI set of :mod:`smpc_autopilot.invariant` is the largest
 one), so s is an upper bound on the widening a certificate needs, and the minimal-RPI
 reach (:func:`~smpc_autopilot.invariant.rpi_reach_over_box`) a lower bound for a given K.
@@ -39,10 +40,16 @@ import numpy as np
 
 __all__ = ["EllipsoidCertificate", "invariant_ellipsoid", "invariance_violation"]
 
-#: The contractions swept before the golden-section refinement, as ``1 - lambda``
-#: (geometric: the best lambda of a lightly damped loop sits close to 1).
-_ONE_MINUS_LAMBDA = np.geomspace(0.99, 0.004, 16)
+#: Contractions swept before the golden-section refinement, as ``1 - lambda`` on a geometric
+#: grid (the best lambda of a lightly damped loop sits close to 1): over (0.0001, 0.99) when
+#: the LMI designs K, over ``(1e-3, 0.98) (1 - rho^2)`` for a given K (lambda must exceed
+#: its closed loops' largest squared spectral radius rho^2).
+_GRID_POINTS = 28
 _REFINEMENTS = 10
+#: Each LMI is asked to hold with this margin (box-scaled units), and is checked again in
+#: numpy at the solution (its smallest eigenvalue at least 0): a certificate does not rest
+#: on the solver's tolerance.
+_LMI_MARGIN = 1e-7
 
 
 @dataclass(frozen=True)
@@ -66,6 +73,9 @@ class EllipsoidCertificate:
         ``sqrt(Q_jj) / b_j`` per state.
     solves : int
         Semidefinite programs solved.
+    lmi_min_eigenvalue : float
+        The smallest eigenvalue of every LMI at the certificate, computed again in numpy
+        (box-scaled; at least 0; nan when none).
     """
 
     found: bool
@@ -75,6 +85,7 @@ class EllipsoidCertificate:
     K: np.ndarray
     half_width_over_box: np.ndarray
     solves: int
+    lmi_min_eigenvalue: float
 
 
 def invariant_ellipsoid(A_grid, B_grid, noise, box, input_margin, K=None,
@@ -102,9 +113,21 @@ def invariant_ellipsoid(A_grid, B_grid, noise, box, input_margin, K=None,
     box, noise = np.asarray(box, float), np.asarray(noise, float)
     margin = np.asarray(input_margin, float)
     n, m = A_grid.shape[1], B_grid.shape[2]
-    if np.any(box <= 0) or np.any(margin <= 0) or np.any(noise < 0):
-        raise ValueError("box and input margins must be positive, the noise non-negative")
+    if np.any(box <= 0) or np.any(margin <= 0) or np.any(noise <= 0):
+        raise ValueError("box, input margins and noise half-widths must be positive")
     scaled = set(range(n) if scaled_states is None else (int(j) for j in scaled_states))
+    if not scaled or not scaled <= set(range(n)):
+        raise ValueError(f"scaled_states: expected state indices in 0..{n - 1}, got "
+                         f"{sorted(scaled)}")
+    nan = np.full((n, n), np.nan)
+    if K is None:
+        grid = np.geomspace(0.99, 1e-4, _GRID_POINTS)
+    else:
+        rho = float(np.max(np.abs(np.linalg.eigvals(A_grid + B_grid @ np.asarray(K, float)))))
+        if rho >= 1.0:     # a closed loop that does not contract has no invariant ellipsoid
+            return EllipsoidCertificate(False, math.inf, math.nan, nan, np.asarray(K, float),
+                                        np.full(n, np.nan), 0, math.nan)
+        grid = np.geomspace(0.98, 1e-3, _GRID_POINTS) * (1.0 - rho ** 2)
     # box-scaled states and margin-scaled inputs: every number near one for Clarabel
     S, U = np.diag(box), np.diag(margin)
     As = [np.linalg.solve(S, a) @ S for a in A_grid]
@@ -125,14 +148,29 @@ def invariant_ellipsoid(A_grid, B_grid, noise, box, input_margin, K=None,
             L = cp.bmat([[lam * Q, np.zeros((n, 1)), M.T],
                          [np.zeros((1, n)), one_minus, w[None, :]],
                          [M, w[:, None], Q]])
-            cons.append(0.5 * (L + L.T) >> 0)
+            cons.append(0.5 * (L + L.T) >> _LMI_MARGIN * np.eye(2 * n + 1))
     cons += [Q[j, j] <= (sigma if j in scaled else 1.0) for j in range(n)]
     for j in range(m):
         row = Y[j:j + 1, :]
         Mj = cp.bmat([[np.ones((1, 1)), row], [row.T, Q]])
-        cons.append(0.5 * (Mj + Mj.T) >> 0)
+        cons.append(0.5 * (Mj + Mj.T) >> _LMI_MARGIN * np.eye(n + 1))
     problem = cp.Problem(cp.Minimize(sigma), cons)
-    solved: dict[float, tuple[float, np.ndarray, np.ndarray]] = {}
+    solved: dict[float, tuple[float, np.ndarray, np.ndarray, float]] = {}
+
+    def smallest_eigenvalue(q, y, lam_value):
+        """The LMIs at the solution, in numpy."""
+        low = math.inf
+        for a, b in zip(As, Bs):
+            mq = a @ q + b @ y
+            for w in vertices:
+                L = np.block([[lam_value * q, np.zeros((n, 1)), mq.T],
+                              [np.zeros((1, n)), np.array([[1.0 - lam_value]]), w[None, :]],
+                              [mq, w[:, None], q]])
+                low = min(low, float(np.linalg.eigvalsh(0.5 * (L + L.T))[0]))
+        for j in range(m):
+            Mj = np.block([[np.ones((1, 1)), y[j:j + 1, :]], [y[j:j + 1, :].T, q]])
+            low = min(low, float(np.linalg.eigvalsh(0.5 * (Mj + Mj.T))[0]))
+        return low
 
     def at(one_minus_lambda: float) -> float:
         key = float(one_minus_lambda)
@@ -147,17 +185,18 @@ def invariant_ellipsoid(A_grid, B_grid, noise, box, input_margin, K=None,
                 ok = False
             if ok:
                 q = 0.5 * (Q.value + Q.value.T)
-                y = Y.value if Ks is None else Ks @ q
-                solved[key] = (float(sigma.value), q, np.asarray(y))
-            else:
-                solved[key] = (math.inf, None, None)
+                y = np.asarray(Y.value if Ks is None else Ks @ q)
+                low = smallest_eigenvalue(q, y, 1.0 - key)
+                ok = low >= 0.0
+            solved[key] = ((float(sigma.value), q, y, low) if ok
+                           else (math.inf, None, None, math.nan))
         return solved[key][0]
 
-    values = [at(x) for x in _ONE_MINUS_LAMBDA]
+    values = [at(x) for x in grid]
     best = int(np.argmin(values))
     if np.isfinite(values[best]):
         # golden section on log(1 - lambda) between the best grid point's neighbours
-        logs = np.log(_ONE_MINUS_LAMBDA)
+        logs = np.log(grid)
         lo, hi = logs[min(best + 1, len(logs) - 1)], logs[max(best - 1, 0)]
         g = (math.sqrt(5.0) - 1.0) / 2.0
         c, e = hi - g * (hi - lo), lo + g * (hi - lo)
@@ -169,22 +208,29 @@ def invariant_ellipsoid(A_grid, B_grid, noise, box, input_margin, K=None,
                 lo, c = c, e
                 e = lo + g * (hi - lo)
     key = min(solved, key=lambda k: solved[k][0])
-    value, q, y = solved[key]
+    value, q, y, low = solved[key]
     if not np.isfinite(value):
-        nan = np.full((n, n), np.nan)
         gain = np.full((m, n), np.nan) if K is None else np.asarray(K, float)
         return EllipsoidCertificate(False, math.inf, math.nan, nan, gain,
-                                    np.full(n, np.nan), len(solved))
+                                    np.full(n, np.nan), len(solved), math.nan)
     gain = U @ (y @ np.linalg.inv(q)) @ np.linalg.inv(S) if K is None else np.asarray(K, float)
     return EllipsoidCertificate(True, math.sqrt(max(value, 0.0)), 1.0 - key, S @ q @ S, gain,
-                                np.sqrt(np.diag(q)), len(solved))
+                                np.sqrt(np.diag(q)), len(solved), low)
 
 
 def invariance_violation(cert: EllipsoidCertificate, A_grid, B_grid, noise,
                          directions: int = 2000, seed: int = 0) -> float:
     """The largest ``(A_cl x + w)' Q^-1 (A_cl x + w) - 1`` over ``directions`` seeded points
     x on the ellipsoid's surface, every grid model and every vertex w of W: a sampled check
-    of the certificate (at most about 0 when it holds; not a proof)."""
+    of the certificate (at most about 0 when it holds; not a proof: the LMIs' own smallest
+    eigenvalue, ``lmi_min_eigenvalue``, is the certificate).
+
+    Raises
+    ------
+    ValueError
+        For a certificate that was not found (no ellipsoid to check)."""
+    if not cert.found:
+        raise ValueError("no ellipsoid was found: nothing to check")
     rng = np.random.default_rng(seed)
     q = np.asarray(cert.Q, float)
     n = q.shape[0]

@@ -46,7 +46,7 @@ def test_the_ellipsoid_certificate_of_the_lateral_loop():
     lmi = json.loads(out.stdout)
     assert lmi["found"] and lmi["gain"] == "LMI" and lmi["widened"] == ["v", "p", "r", "phi"]
     assert lmi["scale"] > 1.0                      # not within Table III's box
-    assert lmi["sampled_violation"] <= 1e-6
+    assert lmi["sampled_violation"] <= 1e-6 and lmi["lmi_min_eigenvalue"] >= 0.0
     assert max(lmi["half_width_over_box"].values()) == pytest.approx(lmi["scale"], rel=1e-4)
     out = _run("--loop", "lateral", "--ellipsoid", "--json")
     assert out.returncode == 0, out.stderr
@@ -69,6 +69,7 @@ def test_the_ellipsoid_certificate_of_the_lateral_loop():
     (["--loop", "lateral", "--lmi-gain"], "--ellipsoid"),
     (["--loop", "lateral", "--widen", "p"], "--ellipsoid"),
     (["--loop", "lateral", "--ellipsoid", "--widen", "q"], "--widen"),
+    (["--loop", "lateral", "--ellipsoid", "--max-steps", "3"], "--max-steps"),
     (["--loop", "lateral", "--ellipsoid", "--lmi-gain", "--gain-json", "{nokey}"],
      "--gain-json"),
 ])

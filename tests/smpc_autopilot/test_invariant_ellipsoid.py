@@ -25,6 +25,7 @@ def test_a_scalar_loop_gets_its_minimal_invariant_interval():
     assert cert.scale >= 0.25 * (1 - 1e-6)            # never below the true one
     assert cert.contraction == pytest.approx(0.6, abs=0.05)   # lambda = |a| r / (|a| r + d)
     assert invariance_violation(cert, A, B, [0.1]) <= 1e-6
+    assert cert.lmi_min_eigenvalue >= 0.0
 
 
 def test_the_lmi_gain_makes_an_unstable_loop_hold_the_noise_alone():
@@ -48,7 +49,7 @@ def test_a_lightly_damped_pair_under_switching_models_is_certified_soundly():
     B = np.array([[[0.0], [0.1]]] * 2)
     noise, box = np.array([0.01, 0.02]), np.array([0.1, 0.3])
     cert = invariant_ellipsoid(A, B, noise, box, [2.0])
-    assert cert.found
+    assert cert.found and cert.lmi_min_eigenvalue >= 0.0
     assert invariance_violation(cert, A, B, noise) <= 1e-6
     assert np.all(cert.half_width_over_box <= cert.scale * (1 + 1e-6))
     assert np.all(np.sqrt(np.diag(cert.Q)) <= cert.scale * box * (1 + 1e-6))
@@ -61,6 +62,16 @@ def test_no_certificate_where_no_invariant_set_exists():
     A, B = _scalar([1.0])
     cert = invariant_ellipsoid(A, B, [0.1], [1.0], [1.0], K=np.zeros((1, 1)))
     assert not cert.found and cert.scale == math.inf and np.all(np.isnan(cert.Q))
+    with pytest.raises(ValueError, match="nothing to check"):
+        invariance_violation(cert, A, B, [0.1])
+
+
+def test_a_slow_loop_is_certified_close_to_its_spectral_radius():
+    """x+ = 0.998 x + w: the contraction must sit in (0.998^2, 1), where a fixed grid ending
+    at 1 - lambda = 0.004 found nothing; the exact interval is 0.1 / 0.002 = 50."""
+    A, B = _scalar([0.998])
+    cert = invariant_ellipsoid(A, B, [0.1], [100.0], [1.0], K=np.zeros((1, 1)))
+    assert cert.found and cert.scale * 100.0 == pytest.approx(50.0, rel=0.03)
 
 
 def test_a_state_kept_at_its_box_limits_the_widening():
@@ -75,7 +86,14 @@ def test_a_state_kept_at_its_box_limits_the_widening():
     assert not tight.found                      # the first state's 0.2 reach exceeds 0.1
 
 
-def test_bad_boxes_are_refused():
+@pytest.mark.parametrize("noise, box, scaled, words", [
+    ([0.1], [0.0], None, "positive"),
+    ([0.0], [1.0], None, "positive"),
+    ([0.1], [1.0], [], "scaled_states"),
+    ([0.1], [1.0], [1], "scaled_states"),
+    ([0.1], [1.0], [-1], "scaled_states"),
+])
+def test_bad_input_is_refused(noise, box, scaled, words):
     A, B = _scalar([0.5])
-    with pytest.raises(ValueError, match="positive"):
-        invariant_ellipsoid(A, B, [0.1], [0.0], [1.0], K=np.zeros((1, 1)))
+    with pytest.raises(ValueError, match=words):
+        invariant_ellipsoid(A, B, noise, box, [1.0], K=np.zeros((1, 1)), scaled_states=scaled)
