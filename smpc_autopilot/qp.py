@@ -140,7 +140,6 @@ class LoopQP:
             [self._Gx] + ([self._Gax] if self._has_abs else [])
             + ([self._Gu] if self._Gu is not None else [])))
         self._z = np.zeros(self._R.shape[1])  # [dx; |dx|; du_trim], refilled per step
-        self._extra = np.zeros(self.G.shape[0] - self.m_design)
         lo = np.asarray(design.v_lo, float)
         hi = np.asarray(design.v_hi, float)
         if self.with_t:
@@ -198,7 +197,7 @@ class LoopQP:
         if self._Gu is not None:
             # input limits about a scheduled trim
             z[z.size - self._Gu.shape[1]:] = 0.0 if du_trim is None else du_trim
-        if not self._extra.size:
+        if self.G.shape[0] == self.m_design:  # no |v| <= t rows
             return self._h - self._R @ z
         out = np.empty(self.G.shape[0])
         np.subtract(self._h, self._R @ z, out=out[:self.m_design])

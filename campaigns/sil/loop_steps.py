@@ -85,10 +85,8 @@ class LoopStepCounts:
 
     def add(self, output) -> None:
         """Count one autopilot step (an ``AutopilotOutput``: both loops)."""
-        kinds = _FALLBACK_KINDS
-        lon, lat = output.longitudinal.fallback_kind, output.lateral.fallback_kind
-        self._long[kinds[lon] if lon in kinds else kind_of(lon)] += 1
-        self._lat[kinds[lat] if lat in kinds else kind_of(lat)] += 1
+        self._long[kind_of(output.longitudinal.fallback_kind)] += 1
+        self._lat[kind_of(output.lateral.fallback_kind)] += 1
 
     @property
     def steps(self) -> int:
