@@ -19,6 +19,14 @@
   their sum over the bare stepping's (both timed the same way): JSBSim's own step costs
   more between the autopilot's and the guidance's Python (their data evict its caches), a
   share of ``loop_without_autopilot_over_bare`` that no Python around the step removes;
+* ``loop_with_guidance_replayed_over_bare``: ``loop_without_autopilot_over_bare`` for a
+  flight whose guidance and heading loop cost nothing: a recorded flight's references
+  (``u_ref, h_ref, psi_ref``, the bank reference) handed back in order, which flies the
+  recorded flight again bit for bit (``guidance_replay_same_flight``: every logged state,
+  reference, command and QP status equal); what the plant, the state reads, the log and
+  the loop's own lines cost around JSBSim, whatever the guidance is written in (the median
+  of three replays, each flown right after a flight as it is; within each such pair the
+  guidance's share of the loop, ``guidance_share_of_loop_without_autopilot``);
 * optionally ``scaling``: a short campaign's wall time with 1 and 2 worker processes,
   ``scaling_repeats`` interleaved pairs, the pair with the median ratio reported (the upper
   of the two middle ones for an even count).
@@ -100,6 +108,76 @@ def jsbsim_seconds_in_flight(settings, spec) -> tuple[float, float]:
     return timed[0].run_s, float(flight.log["time_s"][-1])
 
 
+class _RecordingNavigator:
+    """The flight's own mission guidance and heading loop (the calls :func:`campaigns.sil.
+    loop.fly` makes for the paper's guidance), every reference they give recorded."""
+
+    def __init__(self, guidance, heading_loop) -> None:
+        self._guidance, self._heading_loop = guidance, heading_loop
+        self.references: list = []
+        self.bank_references_rad: list[float] = []
+        self.bank_ref_rad = 0.0
+
+    def update(self, nav):
+        ref = self._guidance.update(nav)
+        self.bank_ref_rad = self._heading_loop.update(ref.psi_ref_rad, nav.heading_rad,
+                                                      ref.turn_rate_ref_radps, nav.airspeed_mps)
+        self.references.append(ref)
+        self.bank_references_rad.append(self.bank_ref_rad)
+        return ref
+
+
+class _ReplayingNavigator:
+    """Hands back a :class:`_RecordingNavigator`'s references in order, computing nothing."""
+
+    def __init__(self, recorded: _RecordingNavigator) -> None:
+        self._references = iter(recorded.references)
+        self._bank_references = iter(recorded.bank_references_rad)
+        self.bank_ref_rad = 0.0
+
+    def update(self, nav):
+        self.bank_ref_rad = next(self._bank_references)
+        return next(self._references)
+
+
+#: Log columns a replayed flight may differ in: wall-clock timings, and the waypoints the
+#: mission guidance counted (a replay does not update it).
+_NOT_REPLAYED = frozenset({"compute_s", "wall_s", "qp_long_solve_s", "qp_lat_solve_s",
+                           "waypoints_reached"})
+
+
+def guidance_replayed_flight(settings, spec, pairs: int = 3) -> dict:
+    """A flight of ``spec`` with its references recorded, then ``pairs`` interleaved pairs
+    of flights of it: the flight as it is and the flight with the references replayed
+    (:class:`_ReplayingNavigator`). Returns each flight's loop without the autopilot (s,
+    timed as ``loop_without_autopilot_s`` is), ``"as_flown_s"`` and ``"replayed_s"``, and
+    ``"same_flight"``: whether every replay flew the recorded flight again. Pairs one right
+    after the other, so that a neighbour's load on this shared machine shifts both flights
+    of a pair. Only for the paper's guidance, whose bank reference the heading loop gives."""
+    from campaigns.sil import loop as sil
+
+    recorders = []
+
+    def record(guidance, heading_loop):
+        recorders.append(_RecordingNavigator(guidance, heading_loop))
+        return recorders[-1]
+
+    def loop_s(log) -> float:
+        return float(log["wall_s"][-1]) - float(log["compute_s"].sum())
+
+    recorded = sil.fly(settings, spec, navigator=record).log
+    as_flown, replayed, same = [], [], True
+    for _ in range(pairs):
+        as_flown.append(loop_s(sil.fly(settings, spec).log))
+        log = sil.fly(settings, spec,
+                      navigator=lambda guidance, heading: _ReplayingNavigator(recorders[0])).log
+        replayed.append(loop_s(log))
+        same = same and len(log) == len(recorded) and all(
+            np.array_equal(recorded[name], log[name], equal_nan=True)
+            for name in recorded.columns if name not in _NOT_REPLAYED)
+    return {"as_flown_s": as_flown, "replayed_s": replayed, "same_flight": same}
+
+
 def _timed_bare_seconds(plant, steps: int) -> float:
     """:func:`bare_jsbsim_seconds`, each call timed as in :func:`jsbsim_seconds_in_flight`."""
     fdm = _TimedFDM(plant.fdm)
@@ -163,6 +241,7 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
     plant_settings = sil.plant_settings_for(settings, spec, sil.mission_for(settings.mission_path))
     bare = bare_jsbsim_seconds(Plant(plant_settings), steps)
     in_flight_s, _ = jsbsim_seconds_in_flight(settings, spec)
+    replay = guidance_replayed_flight(settings, spec)
     timed_bare_s = _timed_bare_seconds(Plant(plant_settings), steps)
     result = {
         "scenario": sc.name,
@@ -192,6 +271,12 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
         "bare_jsbsim_steps_per_s": steps / bare,
         "sil_over_bare": sil_wall / bare,
         "jsbsim_in_flight_over_bare": in_flight_s / timed_bare_s,
+        # the same loop with the guidance and heading loop replayed (free), the same flight:
+        # the median over the pairs, and the share the guidance takes within each pair
+        "loop_with_guidance_replayed_over_bare": float(np.median(replay["replayed_s"])) / bare,
+        "guidance_share_of_loop_without_autopilot": float(np.median(
+            [1.0 - r / a for a, r in zip(replay["as_flown_s"], replay["replayed_s"])])),
+        "guidance_replay_same_flight": replay["same_flight"],
         "mission_completed": bool(log["mission_done"][-1] > 0),
     }
     if scaling_runs > 0 and len(os.sched_getaffinity(0)) < 2:
