@@ -22,11 +22,12 @@
 * ``loop_with_guidance_replayed_over_bare``: ``loop_without_autopilot_over_bare`` for a
   flight whose guidance and heading loop cost nothing: a recorded flight's references
   (``u_ref, h_ref, psi_ref``, the bank reference) handed back in order, which flies the
-  recorded flight again bit for bit (``guidance_replay_same_flight``: every logged state,
-  reference, command and QP status equal); what the plant, the state reads, the log and
-  the loop's own lines cost around JSBSim, whatever the guidance is written in (the median
-  of three replays, each flown right after a flight as it is; within each such pair the
-  guidance's share of the loop, ``guidance_share_of_loop_without_autopilot``);
+  flight as it is again bit for bit (``guidance_replay_same_flight``: every logged state,
+  reference, command and QP status equal to those of a flight flown without the replay);
+  what the plant, the state reads, the log and the loop's own lines cost around JSBSim,
+  whatever the guidance is written in (the median of three replays, each flown right
+  after a flight as it is; within each such pair the guidance's share of the loop,
+  ``guidance_share_of_loop_without_autopilot``);
 * optionally ``scaling``: a short campaign's wall time with 1 and 2 worker processes,
   ``scaling_repeats`` interleaved pairs, the pair with the median ratio reported (the upper
   of the two middle ones for an even count).
@@ -108,9 +109,16 @@ def jsbsim_seconds_in_flight(settings, spec) -> tuple[float, float]:
     return timed[0].run_s, float(flight.log["time_s"][-1])
 
 
+def _loop_without_autopilot_s(log) -> float:
+    """The loop's own time (first tick to last: the last row's wall clock) less the
+    autopilot's steps, s."""
+    return float(log["wall_s"][-1]) - float(log["compute_s"].sum())
+
+
 class _RecordingNavigator:
-    """The flight's own mission guidance and heading loop (the calls :func:`campaigns.sil.
-    loop.fly` makes for the paper's guidance), every reference they give recorded."""
+    """The flight's own mission guidance and heading loop, updated with the calls
+    :meth:`guidance.laws.PaperGuidance.update` makes, every reference they give recorded
+    (:func:`guidance_replayed_flight` checks the flight against one flown without it)."""
 
     def __init__(self, guidance, heading_loop) -> None:
         self._guidance, self._heading_loop = guidance, heading_loop
@@ -151,7 +159,7 @@ def guidance_replayed_flight(settings, spec, pairs: int = 3) -> dict:
     of flights of it: the flight as it is and the flight with the references replayed
     (:class:`_ReplayingNavigator`). Returns each flight's loop without the autopilot (s,
     timed as ``loop_without_autopilot_s`` is), ``"as_flown_s"`` and ``"replayed_s"``, and
-    ``"same_flight"``: whether every replay flew the recorded flight again. Pairs one right
+    ``"same_flight"``: whether every replay flew the flight as flown in its pair. Pairs one right
     after the other, so that a neighbour's load on this shared machine shifts both flights
     of a pair. Only for the paper's guidance, whose bank reference the heading loop gives."""
     from campaigns.sil import loop as sil
@@ -162,19 +170,17 @@ def guidance_replayed_flight(settings, spec, pairs: int = 3) -> dict:
         recorders.append(_RecordingNavigator(guidance, heading_loop))
         return recorders[-1]
 
-    def loop_s(log) -> float:
-        return float(log["wall_s"][-1]) - float(log["compute_s"].sum())
-
-    recorded = sil.fly(settings, spec, navigator=record).log
+    sil.fly(settings, spec, navigator=record)
     as_flown, replayed, same = [], [], True
     for _ in range(pairs):
-        as_flown.append(loop_s(sil.fly(settings, spec).log))
+        flown = sil.fly(settings, spec).log
         log = sil.fly(settings, spec,
                       navigator=lambda guidance, heading: _ReplayingNavigator(recorders[0])).log
-        replayed.append(loop_s(log))
-        same = same and len(log) == len(recorded) and all(
-            np.array_equal(recorded[name], log[name], equal_nan=True)
-            for name in recorded.columns if name not in _NOT_REPLAYED)
+        as_flown.append(_loop_without_autopilot_s(flown))
+        replayed.append(_loop_without_autopilot_s(log))
+        same = same and len(log) == len(flown) and all(
+            np.array_equal(flown[name], log[name], equal_nan=True)
+            for name in flown.columns if name not in _NOT_REPLAYED)
     return {"as_flown_s": as_flown, "replayed_s": replayed, "same_flight": same}
 
 
@@ -263,8 +269,8 @@ def run_benchmarks(scenario: str = "urban", controller: str = "smpc", sim_time_s
         "loop_s": loop_s,
         "flight_setup_s": sil_wall - loop_s,
         # plant + battery + guidance + heading loop + log: the loop without its QPs
-        "loop_without_autopilot_s": loop_s - compute,
-        "loop_without_autopilot_over_bare": (loop_s - compute) / bare,
+        "loop_without_autopilot_s": _loop_without_autopilot_s(log),
+        "loop_without_autopilot_over_bare": _loop_without_autopilot_s(log) / bare,
         # the same with the flight's setup counted in (the figure of earlier stops)
         "flight_without_autopilot_over_bare": (sil_wall - compute) / bare,
         "bare_jsbsim_wall_s": bare,
