@@ -72,6 +72,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--scaling-repeats must be at least 1")
     if args.scaling_sim_time <= 0:
         parser.error("--scaling-sim-time must be positive")
+    if not 0.0 <= args.sil_sim_time < float("inf"):  # NaN too
+        parser.error("--sil-sim-time must be seconds >= 0 (0 = the whole urban mission)")
     results = {}
     for name in args.only or SECTIONS:
         try:

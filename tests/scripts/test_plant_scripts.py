@@ -51,6 +51,8 @@ def test_linearize_json():
     ("linearize.py", ["--speed-scale", "0"], "--speed-scale"),
     ("linearize.py", ["--inertia-scale", "abc"], "expected a number"),
     ("benchmark.py", ["--scaling-repeats", "0"], "--scaling-repeats"),
+    ("benchmark.py", ["--only", "sil", "--sil-sim-time", "-5"], "--sil-sim-time"),
+    ("benchmark.py", ["--only", "sil", "--sil-sim-time", "nan"], "--sil-sim-time"),
 ])
 def test_bad_options_exit_2_with_one_line(script, args, words):
     out = run(script, *args)
