@@ -49,7 +49,8 @@ from campaigns.sil.flight_log import COLUMNS, FlightLog
 
 __all__ = ["DEVIATION_BOUNDS", "REFERENCE_BOUNDS", "STRAIGHT_PHASE", "RunMetrics",
            "compute_metrics", "planned_turn_rad", "extra_heading_turns",
-           "straight_heading_wander_turns", "straight_track_hold_wander_turns"]
+           "straight_heading_wander_turns", "straight_track_hold_wander_turns",
+           "heading_means_1s", "straight_window_pairs"]
 
 def _deviation_column(state: str) -> str:
     """The log's deviation column of a state: ``d`` + its state column (``du_mps``)."""
@@ -172,7 +173,7 @@ def planned_turn_rad(north_m, east_m, turn_radius_m: float = 0.0) -> float:
     return total
 
 
-def _heading_means_1s(psi_rad: np.ndarray, samples_per_s: int) -> np.ndarray:
+def heading_means_1s(psi_rad: np.ndarray, samples_per_s: int) -> np.ndarray:
     """The unwrapped heading averaged over consecutive 1 s windows (whole windows only)."""
     psi = np.unwrap(np.asarray(psi_rad, float))
     k = len(psi) // samples_per_s
@@ -182,13 +183,13 @@ def _heading_means_1s(psi_rad: np.ndarray, samples_per_s: int) -> np.ndarray:
 def extra_heading_turns(psi_rad: np.ndarray, planned_rad: float, samples_per_s: int = 10
                         ) -> float:
     """Heading change flown beyond ``planned_rad``, in full turns (module docstring)."""
-    mean_1s = _heading_means_1s(psi_rad, samples_per_s)
+    mean_1s = heading_means_1s(psi_rad, samples_per_s)
     if len(mean_1s) < 2 or not np.isfinite(planned_rad):
         return float("nan")
     return float((np.sum(np.abs(np.diff(mean_1s))) - planned_rad) / (2.0 * np.pi))
 
 
-def _straight_window_pairs(phase: np.ndarray, windows: int, samples_per_s: int) -> np.ndarray:
+def straight_window_pairs(phase: np.ndarray, windows: int, samples_per_s: int) -> np.ndarray:
     """For each pair of consecutive 1 s windows, whether both are wholly on a straight leg."""
     on_straight = np.all(np.asarray(phase)[:windows * samples_per_s].reshape(
         windows, samples_per_s) == STRAIGHT_PHASE, axis=1)
@@ -199,11 +200,11 @@ def straight_heading_wander_turns(psi_rad: np.ndarray, phase: np.ndarray,
                                   samples_per_s: int = 10) -> float:
     """``sum |diff(psi_1s)|`` between consecutive 1 s windows whose samples are all on a
     straight leg, in full turns (module docstring); NaN for less than 2 s of log."""
-    mean_1s = _heading_means_1s(psi_rad, samples_per_s)
+    mean_1s = heading_means_1s(psi_rad, samples_per_s)
     k = len(mean_1s)
     if k < 2:
         return float("nan")
-    both = _straight_window_pairs(phase, k, samples_per_s)
+    both = straight_window_pairs(phase, k, samples_per_s)
     return float(np.sum(np.abs(np.diff(mean_1s))[both]) / (2.0 * np.pi))
 
 
@@ -215,7 +216,7 @@ def straight_track_hold_wander_turns(phase: np.ndarray, wander_radps: float,
     k = len(phase) // samples_per_s
     if k < 2 or not np.isfinite(wander_radps):
         return float("nan")
-    pairs = int(np.sum(_straight_window_pairs(phase, k, samples_per_s)))
+    pairs = int(np.sum(straight_window_pairs(phase, k, samples_per_s)))
     return float(wander_radps * pairs / (2.0 * np.pi))
 
 

@@ -39,7 +39,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from campaigns.experiments.violations import CampaignRuns
-from campaigns.metrics import (STRAIGHT_PHASE, _heading_means_1s, _straight_window_pairs,
+from campaigns.metrics import (STRAIGHT_PHASE, heading_means_1s, straight_window_pairs,
                               extra_heading_turns, straight_heading_wander_turns)
 
 __all__ = ["RunWander", "CampaignWander", "run_wander", "campaign_wander", "straight_segments",
@@ -152,7 +152,7 @@ def extra_turns_by_mean_s(psi_rad: np.ndarray, extra_turns_1s: float) -> dict:
     """``{"1": .., "2": .., "3": ..}``: ``extra_heading_turns`` with T s means, the plan
     recovered from the 1 s figure ``extra_turns_1s`` (module docstring); NaN without it."""
     rate = int(LOG_RATE_HZ)
-    tv_1s = float(np.sum(np.abs(np.diff(_heading_means_1s(psi_rad, rate)))))
+    tv_1s = float(np.sum(np.abs(np.diff(heading_means_1s(psi_rad, rate)))))
     planned = tv_1s - 2.0 * math.pi * float(extra_turns_1s)
     return {str(t): extra_heading_turns(psi_rad, planned, rate * t) for t in MEAN_WINDOWS_S}
 
@@ -164,7 +164,7 @@ def run_wander(log, index: int, speed_scale: float, cutoff_hz: float = 0.3,
     phase = log["phase"]
     psi = np.unwrap(np.asarray(log["psi_rad"], float))
     windows = len(phase) // int(LOG_RATE_HZ)
-    pairs = (int(np.sum(_straight_window_pairs(phase, windows, int(LOG_RATE_HZ))))
+    pairs = (int(np.sum(straight_window_pairs(phase, windows, int(LOG_RATE_HZ))))
              if windows > 1 else 0)
     if pairs == 0:  # no straight flight: nothing to split
         nan = math.nan
