@@ -1,6 +1,7 @@
 """MAVLink 2 telemetry of simulated flights, and the vehicle's side of the ground-station
 protocols, so that QGroundControl, Mission Planner or MAVProxy show a flight as a vehicle
-and can command it (:mod:`campaigns.telemetry.link` says what is sent and answered)."""
+and can command it (:mod:`campaigns.telemetry.link` routes what is received to the protocol
+that answers it; :mod:`campaigns.telemetry.streams` says what is sent)."""
 
 from campaigns.telemetry.link import COMPONENT_ID, SYSTEM_ID, VehicleLink, url_for_run
 from campaigns.telemetry.parameters import PARAMETERS, ParameterTable
