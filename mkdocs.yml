@@ -19,8 +19,6 @@ markdown_extensions:
   - toc:
       permalink: true
   - pymdownx.superfences
-  - pymdownx.arithmatex:
-      generic: true
 plugins:
   - search
   - mkdocstrings:
@@ -30,6 +28,11 @@ plugins:
           paths: [.]
           options:
             docstring_style: numpy
+            # the docstrings are numpydoc with Sphinx roles (:func:, :mod:) left as text; a
+            # parameter documented under another name, or without a type, is not an error
+            docstring_options:
+              warn_unknown_params: false
+              warn_missing_types: false
             show_submodules: true
             show_source: false
             show_root_heading: true
