@@ -37,8 +37,8 @@ import guarantee_table
 import guidance_table
 from campaigns.cli import RaisingParser, UsageError
 
-__all__ = ["BEGIN", "END", "HEADER_PREFIX", "campaign_command", "results_block",
-           "speed_block", "replace_block", "main"]
+__all__ = ["BEGIN", "END", "HEADER_PREFIX", "benchmark_command", "campaign_command",
+           "results_block", "speed_block", "replace_block", "main"]
 
 PROG = "docs_results"
 ROOT = Path(__file__).resolve().parents[1]
@@ -177,11 +177,16 @@ def _linear_table(path: Path, regenerate: str, commit_now: str) -> list[str]:
         raise UsageError(f"{path}: not JSON ({exc})") from None
     if not all(k in result for k in ("iid", "fixed")):
         raise UsageError(f"{path}: not the JSON of scripts/validate_smpc.py")
-    seed = result.get("seed", "the script's default")
-    runs = result["iid"].get("runs")
+    given = result.get("settings") or {}
+    words = ["python", "scripts/validate_smpc.py"]
+    for key, flag in (("runs", "--runs"), ("steps", "--steps"), ("seed", "--seed"),
+                      ("start_fraction", "--start-fraction"), ("confidence", "--confidence")):
+        if key in given:
+            words += [flag, f"{given[key]:g}" if isinstance(given[key], float)
+                      else str(given[key])]
     lines = ["### The chance-constraint check on the linear models", "",
-             f"{HEADER_PREFIX}flown: `python scripts/validate_smpc.py --json` "
-             f"({runs} runs, seed {seed}; file `{path}`)  ",
+             f"{HEADER_PREFIX}flown: `{shlex.join(words + ['--json'])}` (seed "
+             f"{given.get('seed', 'not recorded')}; file `{path}`)  ",
              f"{HEADER_PREFIX}commit: {commit_now} (HEAD when the table was written)  ",
              f"{HEADER_PREFIX}table written by: `{regenerate}`", "",
              guarantee_table.linear_table(result), ""]
@@ -197,9 +202,14 @@ def _guidance_command(folder: Path) -> tuple[str, int]:
     first = settings[0]
     laws = list(dict.fromkeys(s.guidance for s in settings))
     winds = list(dict.fromkeys(f"{s.wind_max_mps:g}" for s in settings))
-    words = ["python", "-m", "campaigns.experiments.compare_guidance", first.scenario,
-             "--runs", str(first.runs), "--seed", str(first.seed), "--wind", *winds,
-             "--laws", *laws, "--out", str(folder)]
+    words = ["python", "-m", "campaigns.experiments.compare_guidance",
+             _mission_argument(first)[0], "--runs", str(first.runs), "--seed", str(first.seed),
+             "--wind", *winds, "--laws", *laws]
+    if first.uncertainty != 0.3:
+        words += ["--uncertainty", f"{first.uncertainty:g}"]
+    if first.turbulence_w20_mps != 1.0:
+        words += ["--turbulence", f"{first.turbulence_w20_mps:g}"]
+    words += ["--out", str(folder)]
     return shlex.join(words), first.seed
 
 
@@ -265,17 +275,64 @@ def _fmt(value) -> str:
     return f"{value:.4g}"
 
 
+#: Leaves of the smpc section's ``online`` tree that are tabled, and what they are.
+_ONLINE_LEAVES = {"median_ms": "median, ms", "p99_ms": "p99, ms", "max_ms": "max, ms",
+                  "unconstrained_optimal_share": "share served by the unconstrained optimum"}
+
+
 def _smpc_rows(smpc: dict) -> list[tuple[str, str, str]]:
-    """Every ``online`` QP timing of the smpc section: (key, statistic, value)."""
+    """The smpc section's figures: (key, what, value). Under ``online``, per loop and
+    backend (``piqp``, ``daqp``: as the autopilot solves the QPs; ``*_solver_only``: every
+    QP through the solver) the times and the unconstrained share, and the piqp / DAQP
+    ratios; under ``closed_loop``, the design's own linear models' infeasible steps."""
     rows = []
-    for key, entry in (smpc.get("online") or {}).items():
-        if isinstance(entry, dict):
-            for stat in ("median_ms", "p99_ms", "max_ms"):
-                if isinstance(entry.get(stat), int | float):
-                    rows.append((f"smpc.online.{key}.{stat}", stat, _fmt(entry[stat])))
-        elif isinstance(entry, int | float):
-            rows.append((f"smpc.online.{key}", "", _fmt(entry)))
+
+    def walk(node: dict, path: str) -> None:
+        for key, value in node.items():
+            name = f"{path}.{key}"
+            if isinstance(value, dict):
+                walk(value, name)
+            elif key in _ONLINE_LEAVES and isinstance(value, int | float):
+                rows.append((name, f"online QP or step, {_ONLINE_LEAVES[key]}", _fmt(value)))
+            elif key.startswith("ratio_") and isinstance(value, int | float):
+                rows.append((name, "piqp over DAQP, x", _fmt(value)))
+
+    walk(smpc.get("online") or {}, "smpc.online")
+    for loop, premises in (smpc.get("closed_loop") or {}).items():
+        for premise, entry in (premises or {}).items():
+            if isinstance(entry, dict) and "infeasible_steps" in entry:
+                rows.append((f"smpc.closed_loop.{loop}.{premise}.infeasible_steps",
+                             f"hard QP infeasible on the linear models, of {entry.get('steps')}"
+                             " steps (paper's step, no governor)",
+                             _fmt(entry["infeasible_steps"])))
     return rows
+
+
+def benchmark_command(bench: dict) -> str:
+    """The ``scripts/benchmark.py`` command whose JSON ``bench`` is, as far as the JSON tells
+    (sections, plant steps, the flight's cap, the scaling campaign)."""
+    words = ["python", "scripts/benchmark.py"]
+    sections = [name for name in ("plant", "smpc", "sil") if name in bench]
+    if len(sections) < 3:
+        for name in sections:
+            words += ["--only", name]
+    steps = (bench.get("plant") or {}).get("steps")
+    if isinstance(steps, int) and steps != 20000:
+        words += ["--steps", str(steps)]
+    sil = bench.get("sil") or {}
+    if sil and not sil.get("mission_completed", True):
+        words += ["--sil-sim-time", f"{sil.get('sim_time_s', 0):.0f}"]
+    scaling = sil.get("scaling")
+    if sil and not isinstance(scaling, dict):
+        words += ["--scaling-runs", "0"]
+    elif isinstance(scaling, dict) and "skipped" in scaling:  # one core: under taskset
+        words = ["taskset", "-c", "0", *words]
+    elif isinstance(scaling, dict) and "runs" in scaling:
+        repeats = len(scaling.get("speedup_2_workers_each_pair") or []) or 3
+        words += ["--scaling-runs", str(scaling["runs"]), "--scaling-sim-time",
+                  f"{scaling.get('sim_time_s_per_run', 60):g}", "--scaling-repeats",
+                  str(repeats)]
+    return shlex.join(words + ["--json"])
 
 
 def speed_block(path: Path, regenerate: str, commit_now: str) -> str:
@@ -292,7 +349,7 @@ def speed_block(path: Path, regenerate: str, commit_now: str) -> str:
     what = (f"{sil.get('scenario', 'urban')}, {sil.get('sim_time_s', 0):.0f} s simulated"
             if sil else "no sil section")
     lines = [BEGIN, "", "### Benchmark figures", "",
-             f"{HEADER_PREFIX}measured: `python scripts/benchmark.py --json` (seed 0: run 0's "
+             f"{HEADER_PREFIX}measured: `{benchmark_command(bench)}` (seed 0: run 0's "
              f"turbulence draw; flight: {what}; file `{path}`; "
              f"{bench['machine'].get('cpu_count')} cores, Python "
              f"{bench['machine'].get('python')})  ",
@@ -304,7 +361,7 @@ def speed_block(path: Path, regenerate: str, commit_now: str) -> str:
         lines.append(f"| `{section}.{key}` | {text} | "
                      f"{'not measured' if value is None else _fmt(value)} |")
     for key, stat, value in _smpc_rows(bench.get("smpc") or {}):
-        lines.append(f"| `{key}` | online QP timing ({stat}) | {value} |")
+        lines.append(f"| `{key}` | {stat} | {value} |")
     return "\n".join(lines + ["", END])
 
 
