@@ -4,11 +4,13 @@
     python scripts/docs_results.py --campaigns results/landslide results/paddy results/urban \\
         [--validate validate.json] [--guidance DIR ...] [--benchmark bench.json] [--docs docs]
 
-The lead's command, after the full campaigns (``python -m campaigns.run MISSION --runs 20
---seed 7777 --out results/MISSION`` for landslide, paddy and urban;
-``python scripts/validate_smpc.py --json > results/validate.json``;
-``python scripts/benchmark.py --json > results/bench.json``)::
+After the full campaigns, the one command that writes both pages::
 
+    for m in landslide paddy urban; do
+      python -m campaigns.run $m --runs 20 --workers 2 --seed 7777 --out results/$m
+    done
+    python scripts/validate_smpc.py --json > results/validate.json
+    taskset -c 0 python scripts/benchmark.py --json > results/bench.json
     python scripts/docs_results.py --campaigns results/landslide results/paddy results/urban \\
         --validate results/validate.json --benchmark results/bench.json
 

@@ -52,7 +52,8 @@ def test_the_speed_block_has_its_header_and_keeps_the_prose(tmp_path):
     block = text[text.index(docs_results.BEGIN):text.index(docs_results.END)]
     headers = [line for line in block.splitlines() if line.startswith("> ")]
     assert len(headers) == 3
-    assert "python scripts/benchmark.py --json" in headers[0] and "seed 0" in headers[0]
+    assert "`python scripts/benchmark.py --scaling-runs 0 --json`" in headers[0]
+    assert "seed 0" in headers[0]
     assert "commit:" in headers[1] and "docs_results.py --benchmark" in headers[2]
     assert "| `plant.plant_over_bare` |" in block and "| 1.1 |" in block
     assert "| `sil.real_time_factor` |" in block and "| 400 |" in block
@@ -70,3 +71,19 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path):
     out = _run("--benchmark", bench, "--docs", docs)
     assert out.returncode == 2 and "expected one" in out.stderr
     assert _run("--docs", docs).returncode == 2
+
+
+def test_the_benchmark_command_is_read_off_its_json():
+    whole = {"plant": {"steps": 20000}, "smpc": {}, "machine": {},
+             "sil": {"mission_completed": True,
+                     "scaling": {"runs": 20, "sim_time_s_per_run": 60.0,
+                                 "speedup_2_workers_each_pair": [1.8, 1.9, 1.7]}}}
+    assert docs_results.benchmark_command(whole) == (
+        "python scripts/benchmark.py --scaling-runs 20 --scaling-sim-time 60 "
+        "--scaling-repeats 3 --json")
+    one_core = {"plant": {"steps": 2000}, "machine": {},
+                "sil": {"mission_completed": False, "sim_time_s": 60.0,
+                        "scaling": {"skipped": "one core"}}}
+    assert docs_results.benchmark_command(one_core) == (
+        "taskset -c 0 python scripts/benchmark.py --only plant --only sil --steps 2000 "
+        "--sil-sim-time 60 --json")
