@@ -125,8 +125,8 @@ class QPSettings:
     Attributes
     ----------
     backend : str
-        QP solver, a name of :data:`smpc_autopilot.qp.BACKENDS` (``piqp``, the default, or
-        ``daqp``).
+        QP solver, a name of :func:`smpc_autopilot.qp.available_backends` (``piqp``, the
+        default, or ``daqp``).
     soft_fallback : tuple of str
         Loops (:data:`LOOPS`) that try the exact-penalty soft QP when the hard QP fails,
         before the linear-feedback fallback; ``[]``: straight to the linear feedback.
@@ -136,11 +136,11 @@ class QPSettings:
     soft_fallback: tuple[str, ...] = LOOPS
 
     def __post_init__(self) -> None:
-        from smpc_autopilot.qp import BACKENDS
+        from smpc_autopilot.qp import available_backends
 
-        if self.backend not in BACKENDS:
-            raise SettingsError(
-                f"backend: expected one of {', '.join(BACKENDS)}, got {self.backend!r}")
+        if self.backend not in available_backends():
+            raise SettingsError(f"backend: expected one of {', '.join(available_backends())}, "
+                                f"got {self.backend!r}")
         loops = tuple(self.soft_fallback) if isinstance(self.soft_fallback, list | tuple) \
             else None
         if loops is None or any(name not in LOOPS for name in loops) or len(set(loops)) != len(

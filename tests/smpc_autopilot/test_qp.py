@@ -169,15 +169,23 @@ def test_a_registered_backend_serves_the_loop_qp(small_design):
             calls.append(h.copy())
             return np.zeros(self.n), "SOLVED", True, 0
 
-    qp_module.register_backend("zero-double", ZeroBackend)
-    try:
+    with qp_module.registered_backend("zero-double", ZeroBackend):
         loop = small_design.lateral
         sol = LoopQP(loop, "zero-double", unconstrained_check=False).solve(np.zeros(loop.n))
         assert sol.ok and np.all(sol.v == 0) and len(calls) == 1
-        assert "zero-double" in qp_module.BACKENDS
-    finally:
-        qp_module._REGISTRY.pop("zero-double")
-        qp_module.BACKENDS = tuple(qp_module._REGISTRY)
+        assert "zero-double" in qp_module.available_backends()
+    assert "zero-double" not in qp_module.available_backends()
+
+
+def test_a_backend_registered_by_hand_is_removed_by_name():
+    from smpc_autopilot import qp as qp_module
+
+    qp_module.register_backend("double", lambda loop_qp: None)
+    assert qp_module.available_backends() == ("piqp", "daqp", "double")
+    qp_module.unregister_backend("double")
+    assert qp_module.available_backends() == ("piqp", "daqp")
+    with pytest.raises(ValueError, match="unknown QP backend"):
+        qp_module.unregister_backend("double")
 
 
 def test_the_multiplier_bound_is_computed_once_per_design(small_design, monkeypatch):
@@ -187,17 +195,18 @@ def test_the_multiplier_bound_is_computed_once_per_design(small_design, monkeypa
     import copy
 
     from smpc_autopilot import qp as qp_module
+    from smpc_autopilot.qp import multiplier_bound
 
     loop = small_design.lateral
     calls = []
-    inner = qp_module._estimate_multiplier_bound
+    inner = multiplier_bound._estimate_multiplier_bound
 
     def counted(*args):
         calls.append(args[0])
         return inner(*args)
 
-    monkeypatch.setattr(qp_module, "_estimate_multiplier_bound", counted)
-    qp_module._MULTIPLIER_BOUNDS.clear()
+    monkeypatch.setattr(multiplier_bound, "_estimate_multiplier_bound", counted)
+    multiplier_bound._MULTIPLIER_BOUNDS.clear()
     first = qp_module.estimate_multiplier_bound(loop)
     assert qp_module.estimate_multiplier_bound(loop) == first
     assert calls == [loop]
