@@ -21,7 +21,7 @@ from smpc_autopilot.sampling import draw_samples
 from smpc_autopilot.settings import SMPCSettings
 from smpc_autopilot.tightening import ConstraintSpec, first_step_input_rows, sampled_groups
 from smpc_autopilot.uncertainty import build_uncertain_models
-from smpc_autopilot.validation import simulate_loop
+from smpc_autopilot.validation import ClosedLoopSettings, simulate_loop
 
 __all__ = ["run_benchmarks", "format_benchmarks"]
 
@@ -227,8 +227,9 @@ def run_benchmarks(settings: SMPCSettings | None = None, models_provider=None,
             "recursive_feasibility_certified": i.get("recursive_feasibility_certified")}
         noise = np.array(i["noise_halfwidth_used"])
         for q_mode, qps in (("q_iid_per_step", True), ("q_constant_per_run", False)):
-            cl = simulate_loop(loop, closed_loop_steps, np.random.default_rng(rng.integers(2**32)),
-                               noise, q_per_step=qps, backend="daqp")
+            cl = simulate_loop(loop, ClosedLoopSettings(closed_loop_steps, noise, q_per_step=qps,
+                                                        backend="daqp"),
+                               np.random.default_rng(rng.integers(2**32)))
             result["closed_loop"].setdefault(loop.name, {})[q_mode] = {
                 "steps": cl.steps, "infeasible_steps": cl.infeasible_steps,
                 "violation_rate": dict(zip(loop.states, cl.violation_rate.tolist())),
@@ -242,10 +243,10 @@ def run_benchmarks(settings: SMPCSettings | None = None, models_provider=None,
     for backend in ("piqp", "daqp"):
         ap = SMPCAutopilot(design, backend=backend)
         L, T = design.longitudinal, design.lateral
-        seq_l = simulate_loop(L, qp_steps, np.random.default_rng(seed + 7),
-                                     np.array(L.info["noise_halfwidth_used"])).dx_history
-        seq_t = simulate_loop(T, qp_steps, np.random.default_rng(seed + 8),
-                              np.array(T.info["noise_halfwidth_used"])).dx_history
+        seq_l = simulate_loop(L, ClosedLoopSettings(qp_steps, np.array(
+            L.info["noise_halfwidth_used"])), np.random.default_rng(seed + 7)).dx_history
+        seq_t = simulate_loop(T, ClosedLoopSettings(qp_steps, np.array(
+            T.info["noise_halfwidth_used"])), np.random.default_rng(seed + 8)).dx_history
         ref = AttitudeReference(float(L.x_trim[0]), float(L.x_trim[4]), 0.0)
         times = []
         for a, b in zip(seq_l, seq_t):

@@ -115,13 +115,14 @@ def _gain_search(loop, restarts: int, max_iterations: int = 1500) -> dict:
     """The design's K and the best gain found against the noise's reach over the box."""
     import numpy as np
 
-    from smpc_autopilot.invariant import rpi_reach_over_box, search_rpi_gain
+    from smpc_autopilot.invariant import (GainSearchSettings, rpi_reach_over_box,
+                                          search_rpi_gain)
 
     noise = loop.info["noise_halfwidth_used"]
     margin = np.minimum(loop.u_max - loop.u_trim, loop.u_trim - loop.u_min)
     args = (loop.A_grid, loop.B_grid, noise, loop.state_box, margin)
-    K, reach = search_rpi_gain(loop.K, *args, restarts=restarts, seed=0,
-                               max_iterations=max_iterations)
+    K, reach = search_rpi_gain(loop.K, *args, GainSearchSettings(
+        restarts=restarts, seed=0, max_iterations=max_iterations))
     found = {"reach_of_design_K": rpi_reach_over_box(loop.K, *args), "best_reach": reach,
              "best_K": np.asarray(K).tolist(), "restarts": restarts}
     if reach <= 1.0:

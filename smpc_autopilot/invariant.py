@@ -29,8 +29,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linprog
 
-__all__ = ["InvariantSet", "maximal_rpi", "minimal_rpi_extent", "rpi_reach_over_box",
-           "search_rpi_gain", "switching_maximal_rpi", "terminal_rpi_obstruction"]
+__all__ = ["InvariantSet", "GainSearchSettings", "maximal_rpi", "minimal_rpi_extent",
+           "rpi_reach_over_box", "search_rpi_gain", "switching_maximal_rpi",
+           "terminal_rpi_obstruction"]
 
 
 @dataclass(frozen=True)
@@ -233,16 +234,37 @@ def rpi_reach_over_box(K, A_grid, B_grid, noise, box, input_margin) -> float:
                      np.max(input_extents / np.asarray(input_margin, float))))
 
 
-def search_rpi_gain(K0, A_grid, B_grid, noise, box, input_margin, restarts: int = 10,
-                    seed: int = 0, max_iterations: int = 1500) -> tuple[np.ndarray, float]:
+@dataclass(frozen=True)
+class GainSearchSettings:
+    """How :func:`search_rpi_gain` searches.
+
+    Attributes
+    ----------
+    restarts : int
+        Random restarts after the one from the given gain.
+    seed : int
+        Of the restarts' perturbations.
+    max_iterations : int
+        Nelder-Mead iterations per start.
+    """
+
+    restarts: int = 10
+    seed: int = 0
+    max_iterations: int = 1500
+
+
+def search_rpi_gain(K0, A_grid, B_grid, noise, box, input_margin,
+                    search: GainSearchSettings = GainSearchSettings()
+                    ) -> tuple[np.ndarray, float]:
     """The gain with the smallest :func:`rpi_reach_over_box` found by Nelder-Mead from
-    ``K0`` and from ``restarts`` random perturbations of the best so far (each gain times
-    ``1 + 0.7 N(0, 1)``, seeded), each at most ``max_iterations`` long: ``(K, reach)``.
-    A local search: a reach above 1 says no gain was found, not that none exists."""
+    ``K0`` and from ``search.restarts`` random perturbations of the best so far (each gain
+    times ``1 + 0.7 N(0, 1)``, seeded by ``search.seed``), each at most
+    ``search.max_iterations`` long: ``(K, reach)``. A local search: a reach above 1 says no
+    gain was found, not that none exists."""
     from scipy.optimize import minimize
 
     K0 = np.asarray(K0, float)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(search.seed)
 
     def reach(k):
         value = rpi_reach_over_box(k.reshape(K0.shape), A_grid, B_grid, noise, box,
@@ -250,10 +272,11 @@ def search_rpi_gain(K0, A_grid, B_grid, noise, box, input_margin, restarts: int 
         return value if np.isfinite(value) else 1e3
 
     best_k, best = K0.ravel(), reach(K0.ravel())
-    for trial in range(restarts + 1):
+    for trial in range(search.restarts + 1):
         start = best_k * (1.0 + 0.7 * rng.standard_normal(best_k.size)) if trial else best_k
         result = minimize(reach, start, method="Nelder-Mead",
-                          options={"maxiter": max_iterations, "xatol": 1e-5, "fatol": 1e-5})
+                          options={"maxiter": search.max_iterations, "xatol": 1e-5,
+                                   "fatol": 1e-5})
         if result.fun < best:
             best_k, best = result.x, float(result.fun)
     return best_k.reshape(K0.shape), best

@@ -88,6 +88,125 @@ class EllipsoidCertificate:
     lmi_min_eigenvalue: float
 
 
+class _EllipsoidLMI:
+    """The box-scaled LMIs of the module docstring as one cvxpy problem (lambda a parameter,
+    compiled once), solved per contraction and remembered (:meth:`at`).
+
+    States are scaled by the box and inputs by their margins (every number near one for
+    Clarabel): ``S = diag(b)``, ``U = diag(m)``."""
+
+    def __init__(self, A_grid, B_grid, noise, box, margin, K, scaled: set):
+        import cvxpy as cp
+
+        self._cp = cp
+        n, m = A_grid.shape[1], B_grid.shape[2]
+        self.n, self.m = n, m
+        S, U = np.diag(box), np.diag(margin)
+        self.S, self.U = S, U
+        As = [np.linalg.solve(S, a) @ S for a in A_grid]
+        Bs = [np.linalg.solve(S, b) @ U for b in B_grid]
+        self.As, self.Bs = As, Bs
+        d = noise / box
+        Q = cp.Variable((n, n), symmetric=True)
+        Ks = None if K is None else np.linalg.solve(U, np.asarray(K, float)) @ S
+        Y = cp.Variable((m, n)) if Ks is None else Ks @ Q
+        sigma = cp.Variable(nonneg=True)
+        lam = cp.Parameter(nonneg=True)
+        one_minus = cp.reshape(1 - lam, (1, 1), order="C")
+        vertices = [d * np.array((1.0,) + signs) for signs in itertools.product((1.0, -1.0),
+                                                                                  repeat=n - 1)]
+        self.vertices = vertices
+        cons = []
+        for a, b in zip(As, Bs):
+            M = a @ Q + b @ Y
+            for w in vertices:
+                L = cp.bmat([[lam * Q, np.zeros((n, 1)), M.T],
+                             [np.zeros((1, n)), one_minus, w[None, :]],
+                             [M, w[:, None], Q]])
+                cons.append(0.5 * (L + L.T) >> _LMI_MARGIN * np.eye(2 * n + 1))
+        cons += [Q[j, j] <= (sigma if j in scaled else 1.0) for j in range(n)]
+        for j in range(m):
+            row = Y[j:j + 1, :]
+            Mj = cp.bmat([[np.ones((1, 1)), row], [row.T, Q]])
+            cons.append(0.5 * (Mj + Mj.T) >> _LMI_MARGIN * np.eye(n + 1))
+        self.problem = cp.Problem(cp.Minimize(sigma), cons)
+        self.Q, self.Y, self.Ks, self.sigma, self.lam = Q, Y, Ks, sigma, lam
+        #: by 1 - lambda: (s^2 or inf, Q, Y, the LMIs' smallest eigenvalue), box-scaled
+        self.solved: dict[float, tuple[float, np.ndarray, np.ndarray, float]] = {}
+
+    def smallest_eigenvalue(self, q, y, lam_value):
+        """The LMIs at the solution, in numpy."""
+        n, m = self.n, self.m
+        low = math.inf
+        for a, b in zip(self.As, self.Bs):
+            mq = a @ q + b @ y
+            for w in self.vertices:
+                L = np.block([[lam_value * q, np.zeros((n, 1)), mq.T],
+                              [np.zeros((1, n)), np.array([[1.0 - lam_value]]), w[None, :]],
+                              [mq, w[:, None], q]])
+                low = min(low, float(np.linalg.eigvalsh(0.5 * (L + L.T))[0]))
+        for j in range(m):
+            Mj = np.block([[np.ones((1, 1)), y[j:j + 1, :]], [y[j:j + 1, :].T, q]])
+            low = min(low, float(np.linalg.eigvalsh(0.5 * (Mj + Mj.T))[0]))
+        return low
+
+    def at(self, one_minus_lambda: float) -> float:
+        """The smallest s^2 at ``lambda = 1 - one_minus_lambda`` (inf: none certified)."""
+        cp, solved, problem, Q = self._cp, self.solved, self.problem, self.Q
+        key = float(one_minus_lambda)
+        if key not in solved:
+            self.lam.value = 1.0 - key
+            try:
+                with warnings.catch_warnings():  # an inaccurate solve counts as none, below
+                    warnings.simplefilter("ignore", UserWarning)
+                    problem.solve(solver=cp.CLARABEL)
+                ok = problem.status == "optimal" and Q.value is not None
+            except cp.error.SolverError:   # Clarabel gives up on an infeasible lambda
+                ok = False
+            if ok:
+                q = 0.5 * (Q.value + Q.value.T)
+                y = np.asarray(self.Y.value if self.Ks is None else self.Ks @ q)
+                low = self.smallest_eigenvalue(q, y, 1.0 - key)
+                ok = low >= 0.0
+            solved[key] = ((float(self.sigma.value), q, y, low) if ok
+                           else (math.inf, None, None, math.nan))
+        return solved[key][0]
+
+
+def _checked_inputs(A_grid, B_grid, noise, box, input_margin, scaled_states):
+    """The arrays as floats and the set of scaled states, or ValueError."""
+    A_grid, B_grid = np.asarray(A_grid, float), np.asarray(B_grid, float)
+    box, noise = np.asarray(box, float), np.asarray(noise, float)
+    margin = np.asarray(input_margin, float)
+    n = A_grid.shape[1]
+    if np.any(box <= 0) or np.any(margin <= 0) or np.any(noise <= 0):
+        raise ValueError("box, input margins and noise half-widths must be positive")
+    scaled = set(range(n) if scaled_states is None else (int(j) for j in scaled_states))
+    if not scaled or not scaled <= set(range(n)):
+        raise ValueError(f"scaled_states: expected state indices in 0..{n - 1}, got "
+                         f"{sorted(scaled)}")
+    return A_grid, B_grid, noise, box, margin, scaled
+
+
+def _golden_section(lmi: _EllipsoidLMI, grid: np.ndarray) -> None:
+    """The sweep over ``grid`` (values of 1 - lambda), then golden section on
+    log(1 - lambda) between the best grid point's neighbours; results in ``lmi.solved``."""
+    values = [lmi.at(x) for x in grid]
+    best = int(np.argmin(values))
+    if np.isfinite(values[best]):
+        logs = np.log(grid)
+        lo, hi = logs[min(best + 1, len(logs) - 1)], logs[max(best - 1, 0)]
+        g = (math.sqrt(5.0) - 1.0) / 2.0
+        c, e = hi - g * (hi - lo), lo + g * (hi - lo)
+        for _ in range(_REFINEMENTS):
+            if lmi.at(math.exp(c)) <= lmi.at(math.exp(e)):
+                hi, e = e, c
+                c = hi - g * (hi - lo)
+            else:
+                lo, c = c, e
+                e = lo + g * (hi - lo)
+
+
 def invariant_ellipsoid(A_grid, B_grid, noise, box, input_margin, K=None,
                         scaled_states=None) -> EllipsoidCertificate:
     """The smallest box scale with a robustly invariant ellipsoid (module docstring).
@@ -107,18 +226,9 @@ def invariant_ellipsoid(A_grid, B_grid, noise, box, input_margin, K=None,
     scaled_states : sequence of int, optional
         Indices of the states whose box is widened; default all (the others keep theirs).
     """
-    import cvxpy as cp
-
-    A_grid, B_grid = np.asarray(A_grid, float), np.asarray(B_grid, float)
-    box, noise = np.asarray(box, float), np.asarray(noise, float)
-    margin = np.asarray(input_margin, float)
+    A_grid, B_grid, noise, box, margin, scaled = _checked_inputs(
+        A_grid, B_grid, noise, box, input_margin, scaled_states)
     n, m = A_grid.shape[1], B_grid.shape[2]
-    if np.any(box <= 0) or np.any(margin <= 0) or np.any(noise <= 0):
-        raise ValueError("box, input margins and noise half-widths must be positive")
-    scaled = set(range(n) if scaled_states is None else (int(j) for j in scaled_states))
-    if not scaled or not scaled <= set(range(n)):
-        raise ValueError(f"scaled_states: expected state indices in 0..{n - 1}, got "
-                         f"{sorted(scaled)}")
     nan = np.full((n, n), np.nan)
     if K is None:
         grid = np.geomspace(0.99, 1e-4, _GRID_POINTS)
@@ -128,85 +238,9 @@ def invariant_ellipsoid(A_grid, B_grid, noise, box, input_margin, K=None,
             return EllipsoidCertificate(False, math.inf, math.nan, nan, np.asarray(K, float),
                                         np.full(n, np.nan), 0, math.nan)
         grid = np.geomspace(0.98, 1e-3, _GRID_POINTS) * (1.0 - rho ** 2)
-    # box-scaled states and margin-scaled inputs: every number near one for Clarabel
-    S, U = np.diag(box), np.diag(margin)
-    As = [np.linalg.solve(S, a) @ S for a in A_grid]
-    Bs = [np.linalg.solve(S, b) @ U for b in B_grid]
-    d = noise / box
-    Q = cp.Variable((n, n), symmetric=True)
-    Ks = None if K is None else np.linalg.solve(U, np.asarray(K, float)) @ S
-    Y = cp.Variable((m, n)) if Ks is None else Ks @ Q
-    sigma = cp.Variable(nonneg=True)
-    lam = cp.Parameter(nonneg=True)
-    one_minus = cp.reshape(1 - lam, (1, 1), order="C")
-    vertices = [d * np.array((1.0,) + signs) for signs in itertools.product((1.0, -1.0),
-                                                                              repeat=n - 1)]
-    cons = []
-    for a, b in zip(As, Bs):
-        M = a @ Q + b @ Y
-        for w in vertices:
-            L = cp.bmat([[lam * Q, np.zeros((n, 1)), M.T],
-                         [np.zeros((1, n)), one_minus, w[None, :]],
-                         [M, w[:, None], Q]])
-            cons.append(0.5 * (L + L.T) >> _LMI_MARGIN * np.eye(2 * n + 1))
-    cons += [Q[j, j] <= (sigma if j in scaled else 1.0) for j in range(n)]
-    for j in range(m):
-        row = Y[j:j + 1, :]
-        Mj = cp.bmat([[np.ones((1, 1)), row], [row.T, Q]])
-        cons.append(0.5 * (Mj + Mj.T) >> _LMI_MARGIN * np.eye(n + 1))
-    problem = cp.Problem(cp.Minimize(sigma), cons)
-    solved: dict[float, tuple[float, np.ndarray, np.ndarray, float]] = {}
-
-    def smallest_eigenvalue(q, y, lam_value):
-        """The LMIs at the solution, in numpy."""
-        low = math.inf
-        for a, b in zip(As, Bs):
-            mq = a @ q + b @ y
-            for w in vertices:
-                L = np.block([[lam_value * q, np.zeros((n, 1)), mq.T],
-                              [np.zeros((1, n)), np.array([[1.0 - lam_value]]), w[None, :]],
-                              [mq, w[:, None], q]])
-                low = min(low, float(np.linalg.eigvalsh(0.5 * (L + L.T))[0]))
-        for j in range(m):
-            Mj = np.block([[np.ones((1, 1)), y[j:j + 1, :]], [y[j:j + 1, :].T, q]])
-            low = min(low, float(np.linalg.eigvalsh(0.5 * (Mj + Mj.T))[0]))
-        return low
-
-    def at(one_minus_lambda: float) -> float:
-        key = float(one_minus_lambda)
-        if key not in solved:
-            lam.value = 1.0 - key
-            try:
-                with warnings.catch_warnings():  # an inaccurate solve counts as none, below
-                    warnings.simplefilter("ignore", UserWarning)
-                    problem.solve(solver=cp.CLARABEL)
-                ok = problem.status == "optimal" and Q.value is not None
-            except cp.error.SolverError:   # Clarabel gives up on an infeasible lambda
-                ok = False
-            if ok:
-                q = 0.5 * (Q.value + Q.value.T)
-                y = np.asarray(Y.value if Ks is None else Ks @ q)
-                low = smallest_eigenvalue(q, y, 1.0 - key)
-                ok = low >= 0.0
-            solved[key] = ((float(sigma.value), q, y, low) if ok
-                           else (math.inf, None, None, math.nan))
-        return solved[key][0]
-
-    values = [at(x) for x in grid]
-    best = int(np.argmin(values))
-    if np.isfinite(values[best]):
-        # golden section on log(1 - lambda) between the best grid point's neighbours
-        logs = np.log(grid)
-        lo, hi = logs[min(best + 1, len(logs) - 1)], logs[max(best - 1, 0)]
-        g = (math.sqrt(5.0) - 1.0) / 2.0
-        c, e = hi - g * (hi - lo), lo + g * (hi - lo)
-        for _ in range(_REFINEMENTS):
-            if at(math.exp(c)) <= at(math.exp(e)):
-                hi, e = e, c
-                c = hi - g * (hi - lo)
-            else:
-                lo, c = c, e
-                e = lo + g * (hi - lo)
+    lmi = _EllipsoidLMI(A_grid, B_grid, noise, box, margin, K, scaled)
+    _golden_section(lmi, grid)
+    solved, S, U = lmi.solved, lmi.S, lmi.U
     key = min(solved, key=lambda k: solved[k][0])
     value, q, y, low = solved[key]
     if not np.isfinite(value):

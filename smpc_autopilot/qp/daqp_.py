@@ -45,4 +45,3 @@ class DaqpBackend:
                  -3: "UNBOUNDED", -4: "ITERLIMIT", -5: "NONCONVEX", -6: "OVERDETERMINED"}
         return (np.array(x) if ok else None), names.get(int(flag), f"FLAG_{flag}"), ok, \
             int(info.get("iterations", 0))
-

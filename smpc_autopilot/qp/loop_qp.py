@@ -203,4 +203,3 @@ class LoopQP:
         dt = time.perf_counter() - t0
         v = x[:self.nv].copy() if x is not None else np.zeros(self.nv)
         return QPSolution(v=v, status=status, ok=ok, iterations=it, solve_time_s=dt)
-

@@ -57,4 +57,3 @@ def _estimate_multiplier_bound(design, draws: int, box_fraction: float, seed) ->
         if sol.ok and mult is not None:
             largest = max(largest, float(np.max(mult[:qp.m_design], initial=0.0)))
     return largest if largest > 0 else 1.0
-

@@ -202,4 +202,3 @@ class PiqpBackend:
             at_lo = (at_lo & ~wrong_lo) | over_lo
             at_hi = (at_hi & ~wrong_hi) | over_hi
         return None
-

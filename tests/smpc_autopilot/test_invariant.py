@@ -74,17 +74,20 @@ def test_the_gain_search_finds_the_deadbeat_gain_of_a_scalar_family():
     0.1 / (1 - max|a + K|), smallest at K = -0.9 (both models at 0.1): 0.1 / 0.9. With an
     input margin of 0.05 the input's reach |K| r limits it instead, above 1 for every K
     that holds x inside the box."""
-    from smpc_autopilot.invariant import rpi_reach_over_box, search_rpi_gain
+    from smpc_autopilot.invariant import (GainSearchSettings, rpi_reach_over_box,
+                                         search_rpi_gain)
 
     A = np.array([[[0.8]], [[1.0]]])
     B = np.array([[[1.0]], [[1.0]]])
-    K, reach = search_rpi_gain([[-0.3]], A, B, [0.1], [1.0], [10.0], restarts=2, seed=1)
+    K, reach = search_rpi_gain([[-0.3]], A, B, [0.1], [1.0], [10.0],
+                               GainSearchSettings(restarts=2, seed=1))
     assert K[0, 0] == pytest.approx(-0.9, abs=1e-3)
     assert reach == pytest.approx(0.1 / 0.9, rel=1e-3)
     assert rpi_reach_over_box([[-0.3]], A, B, [0.1], [1.0], [10.0]) == pytest.approx(
         0.1 / 0.3, rel=1e-3)
     assert rpi_reach_over_box([[0.5]], A, B, [0.1], [1.0], [10.0]) == float("inf")
-    _, starved = search_rpi_gain([[-0.3]], A, B, [0.1], [1.0], [0.05], restarts=2, seed=1)
+    _, starved = search_rpi_gain([[-0.3]], A, B, [0.1], [1.0], [0.05],
+                                 GainSearchSettings(restarts=2, seed=1))
     assert starved > 1.0
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from smpc_autopilot.design import design_smpc
-from smpc_autopilot.validation import clopper_pearson, simulate_loop
+from smpc_autopilot.validation import ClosedLoopSettings, clopper_pearson, simulate_loop
 
 
 def test_clopper_pearson_known_values():
@@ -19,7 +19,8 @@ def test_recursive_feasibility_and_violation_synthetic(small_design, small_setti
     eps = small_settings.epsilon
     for loop in (small_design.longitudinal, small_design.lateral):
         noise = np.array(loop.info["noise_halfwidth_used"])
-        res = simulate_loop(loop, 2000, np.random.default_rng(3), noise, q_per_step=q_per_step)
+        res = simulate_loop(loop, ClosedLoopSettings(2000, noise, q_per_step=q_per_step),
+                            np.random.default_rng(3))
         print(f"\n{loop.name} ({'q i.i.d.' if q_per_step else 'q constant'})\n"
               + res.report(loop.states, eps))
         assert np.all(res.violation_rate <= eps)
@@ -44,12 +45,12 @@ def test_on_the_jsbsim_linear_models(jsbsim_design, small_settings):
     err = jsbsim_design.info["interpolation_error"]
     assert err["longitudinal"]["A"] < 0.1 and err["lateral"]["A"] < 0.1
     for loop in (long, lat):
-        res = simulate_loop(loop, 3000, np.random.default_rng(11),
-                            np.array(loop.info["noise_halfwidth_used"]))
+        res = simulate_loop(loop, ClosedLoopSettings(3000, np.array(
+            loop.info["noise_halfwidth_used"])), np.random.default_rng(11))
         print(f"\n{loop.name} (JSBSim linear models)\n" + res.report(loop.states, eps))
         assert np.all(res.violation_rate <= eps)
-    res = simulate_loop(long, 3000, np.random.default_rng(12),
-                        np.array(long.info["noise_halfwidth_used"]))
+    res = simulate_loop(long, ClosedLoopSettings(3000, np.array(
+        long.info["noise_halfwidth_used"])), np.random.default_rng(12))
     assert res.infeasible_steps == 0
 
 
@@ -57,6 +58,6 @@ def test_lateral_recursive_feasibility_on_the_jsbsim_linear_models(jsbsim_design
     """Seen, not certified: with the partitioned compression (4 cells) no step of 3000 on
     the lateral JSBSim models falls back (with one cell, 1-3 % did)."""
     lat = jsbsim_design.lateral
-    res = simulate_loop(lat, 3000, np.random.default_rng(11),
-                        np.array(lat.info["noise_halfwidth_used"]))
+    res = simulate_loop(lat, ClosedLoopSettings(3000, np.array(
+        lat.info["noise_halfwidth_used"])), np.random.default_rng(11))
     assert res.infeasible_steps == 0
