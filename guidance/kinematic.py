@@ -25,7 +25,7 @@ from aircraft.earth import GRAVITY_MPS2
 from aircraft.model import NOMINAL_AIRSPEED_MPS
 from guidance.laws import make_guidance
 from guidance.settings import GuidanceSettings
-from guidance.waypoints import NavState, Phase, ReachEvent
+from guidance.references import NavState, Phase, ReachEvent
 
 __all__ = ["CteStatistics", "KinematicAircraft", "KinematicFlight", "crosswind",
            "fly_mission"]

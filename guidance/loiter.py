@@ -38,7 +38,7 @@ from guidance.angles import wrap_pi
 from guidance.settings import GuidanceSettings
 from guidance.smoother import SETTLE_TIME_S, ReferenceSmoother
 from guidance.turns import heading_for_course
-from guidance.waypoints import GuidanceReference, Phase
+from guidance.references import GuidanceReference, Phase
 
 __all__ = ["ORBIT_GAIN", "RADIUS_MARGIN", "LoiterGuidance", "min_loiter_radius_m"]
 

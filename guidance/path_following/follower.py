@@ -52,15 +52,15 @@ reason.
 from __future__ import annotations
 
 import math
-from itertools import pairwise
 
 from aircraft.earth import GRAVITY_MPS2
 from guidance.angles import wrap_pi
 from guidance.cross_track import Leg
 from guidance.path_following.paths import LinePath
 from guidance.path_following.state import PathFollowingLaw, VehicleState
-from guidance.settings import LEG_TOLERANCE_M, GuidanceSettings
-from guidance.waypoints import GuidanceReference, Phase, ReachEvent, _points_of
+from guidance.references import GuidanceReference, Phase, ReachEvent
+from guidance.route import Route
+from guidance.settings import GuidanceSettings
 
 __all__ = ["PathFollowingGuidance", "WaypointUnreachable"]
 
@@ -110,23 +110,7 @@ class PathFollowingGuidance:
                  max_turns_per_waypoint: float = MAX_TURNS_PER_WAYPOINT) -> None:
         self.settings = settings = settings if settings is not None else GuidanceSettings()
         self.law = law
-        points = _points_of(mission)
-        if len(points) < 2:
-            raise ValueError(f"a mission needs at least 2 waypoints, got {len(points)}")
-        pairs = list(pairwise(range(len(points))))
-        if loop:
-            pairs.append((len(points) - 1, 0))
-        legs = []
-        for i, j in pairs:
-            length = math.hypot(points[j][0] - points[i][0], points[j][1] - points[i][1])
-            if length < settings.proximity_radius_m - LEG_TOLERANCE_M:
-                raise ValueError(
-                    f"leg from waypoint {i} to waypoint {j} is {length:.1f} m, shorter than "
-                    f"the {settings.proximity_radius_m} m proximity radius")
-            legs.append(Leg(points[i][0], points[i][1], points[j][0], points[j][1]))
-        self.points = tuple(points)
-        self.legs = tuple(legs)
-        self.loop = loop
+        self.route = Route.of(mission, settings.proximity_radius_m, loop=loop)
         self._configure(settings)
         self._max_turn_rad = 2.0 * math.pi * max_turns_per_waypoint
         self._started = False
@@ -162,12 +146,7 @@ class PathFollowingGuidance:
         if settings.guidance_period_s != self.settings.guidance_period_s:
             raise ValueError(f"guidance_period_s cannot change in flight "
                              f"({self.settings.guidance_period_s} s)")
-        for leg_index, leg in enumerate(self.legs):
-            if leg.length_m < settings.proximity_radius_m - LEG_TOLERANCE_M:
-                after = (leg_index + 1) % len(self.points)
-                raise ValueError(
-                    f"leg from waypoint {leg_index} to waypoint {after} is {leg.length_m:.1f} m, "
-                    f"shorter than the {settings.proximity_radius_m} m proximity radius")
+        self.route.check_legs(settings.proximity_radius_m)
 
     def retune(self, settings: GuidanceSettings) -> None:
         """Fly with ``settings`` from the next :meth:`update` on (a parameter changed in
@@ -221,6 +200,21 @@ class PathFollowingGuidance:
         elif target > 0:
             self._leg = self.legs[target - 1]
         # inside its acceptance already: reached at the next update
+
+    @property
+    def points(self) -> tuple[tuple[float, float, float], ...]:
+        """``(north_m, east_m, altitude_m)`` of each waypoint."""
+        return self.route.points
+
+    @property
+    def legs(self) -> tuple[Leg, ...]:
+        """legs[i] runs from waypoint i to waypoint i + 1 (to 0 for the closing leg)."""
+        return self.route.legs
+
+    @property
+    def loop(self) -> bool:
+        """After the last waypoint the mission starts again."""
+        return self.route.loop
 
     @property
     def target(self) -> int:

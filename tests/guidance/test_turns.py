@@ -10,9 +10,8 @@ from guidance.angles import wrap_pi
 from guidance.cross_track import Leg
 from guidance.settings import GuidanceSettings
 from guidance.smoother import ReferenceSmoother
+from guidance.turn_execution import PathOffset, TurnExecution
 from guidance.turns import (
-    PathOffset,
-    TurnExecution,
     TurnModel,
     TurnPlan,
     lead_distance_m,

@@ -285,7 +285,7 @@ def test_the_lead_points_cached_distance_never_changes_a_flight():
     second waypoint later, flies bit for bit as one that recomputes it every period."""
     def events(step, guidance, loop, aircraft, forget):
         if forget:
-            guidance._lead_reach_key = None      # as if computed anew every period
+            guidance.lead_turns.forget_start_distance()  # as if computed anew every period
         if step == 400:  # 40 s in, on the first leg
             guidance.retune(GuidanceSettings(turn_rate_limit_dps=10.0))
         if step == 900:
