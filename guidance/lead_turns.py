@@ -5,13 +5,17 @@ Reached at the circle, 20 m before a 90 deg corner, a turn of radius
 ``R = V / turn_rate_limit`` (38.7 m) cannot land on the next line: it ends about 20 m
 beyond it, and landing needs an "S" that passes the next course by 40 deg and comes back.
 So the turn at a corner of ``dpsi`` starts earlier: from about ``R tan(|dpsi| / 2)`` plus
-the roll-in before the corner (:func:`guidance.turns.lead_distance_m`, plus the circle's
+the roll-in before the corner (:func:`lead_distance_m`, plus the circle's
 radius as a margin) the guidance predicts each period where one turn started now would
-end (:func:`guidance.turns.single_turn`, the smoother's own tracker), and starts it at
+end (:func:`single_turn`, the smoother's own tracker), and starts it at
 the period whose prediction ends nearest to the next line: 51 m before a 90 deg corner.
 The corner is flown as an arc tangent to both legs (with the smoother's roll-in and
 roll-out), the heading reference never passes the next leg's course, and the path is
-shorter than through the corner. No lead turn is flown at the last waypoint, before a
+shorter than through the corner. The line flown, the CTE and the target stay the old
+leg's until the waypoint is reached: inside its circle (the arc of a 90 deg corner passes
+about 17 m from it), or, where the arc cannot enter it (``R (1 / cos(dpsi / 2) - 1) >
+20 m``, turns of more than about 100 deg: 62 m at the landslide's 135 deg corners), where
+the aircraft crosses the corner's bisector, the middle of the turn. No lead turn is flown at the last waypoint, before a
 short leg (:meth:`guidance.route.Route.is_short`: its turn joins the line after that
 leg), where the turn would land past the next waypoint's circle, or where the leg began
 already past its lead point by more than the no-correction zone (a late lead turn would
@@ -43,9 +47,10 @@ from guidance.route import Route
 from guidance.settings import GuidanceSettings
 from guidance.smoother import ReferenceSmoother
 from guidance.turn_execution import PathOffset
-from guidance.turns import DONE_RAD, TurnModel, TurnPlan, lead_distance_m, single_turn
+from guidance.turns import DONE_RAD, TurnModel, TurnPlan, leg_heading, predict_turn
 
-__all__ = ["LANDING_S", "MAX_LEAD_DELAY_S", "LeadTurns", "delay_class"]
+__all__ = ["LANDING_S", "MAX_LEAD_DELAY_S", "LeadTurns", "delay_class", "lead_distance_m",
+           "single_turn"]
 
 #: How long after a lead turn's reference ended its landing is followed, s: the aircraft's
 #: own turn ends within about 1 s of the reference's, and its heading, which passes the
@@ -62,6 +67,52 @@ def delay_class(turn_rad: float) -> int:
     MH850 lands a 135 deg turn 3 to 4 m short where a 90 deg one lands 3 m past), so each
     class learns its own."""
     return round(abs(turn_rad) / (0.25 * math.pi))
+
+
+def lead_distance_m(turn_rad: float, model: TurnModel) -> float:
+    """Nominal lead of a corner: how far before it a plain turn must start to end on the next
+    leg, m.
+
+    A constant-rate arc of radius ``R = V / r_max`` tangent to both legs starts
+    ``R tan(|dpsi| / 2)`` before the corner. The reference reaches the rate limit only after
+    ``r_max / a_max`` (1.8 s at the defaults) and the aircraft follows it ``heading_lag_s``
+    behind, so the turn starts earlier by about ``V (r_max / (2 a_max) + heading_lag_s)``.
+    The guidance predicts the turn from there on (:func:`single_turn`) to find the
+    exact start; this only says when to begin predicting.
+    """
+    r_max, v = model.turn_rate_limit_radps, model.airspeed_mps
+    half = min(abs(turn_rad), math.radians(179.0)) / 2.0
+    return v / r_max * math.tan(half) + v * (
+        0.5 * r_max / model.turn_acceleration_limit_radps2 + model.heading_lag_s)
+
+
+def single_turn(north_m: float, east_m: float, heading_rad: float, rate_radps: float,
+                leg: Leg, model: TurnModel,
+                aircraft_heading_rad: float | None = None) -> tuple[TurnPlan, float, float] | None:
+    """The plain turn onto the heading of ``leg`` started now, and how far short of its line
+    it ends.
+
+    Parameters are the fields of :class:`guidance.turns.TurnStart` and those of
+    :func:`guidance.turns.plan_turn`.
+
+    Returns
+    -------
+    tuple or None
+        ``(plan, margin_m, along_m)``: the one-sweep plan; the distance by which it ends
+        short of the line (on the side the aircraft is on now), m, negative when it ends past
+        the line; and how far along the leg it ends, m. None when there is less than 1 deg to
+        turn.
+    """
+    to_go = wrap_pi(leg_heading(leg, model) - heading_rad)
+    if abs(to_go) < DONE_RAD:
+        return None
+    sweeps = ((1 if to_go > 0 else -1, abs(to_go)),)
+    n, e, duration = predict_turn(north_m, east_m, heading_rad, rate_radps, sweeps, model,
+                                  aircraft_heading_rad)
+    y_start, y_end = leg.cross_track_m(north_m, east_m), leg.cross_track_m(n, e)
+    margin = y_end if y_start > 0 else -y_end if y_start < 0 else -abs(y_end)
+    along = leg.along_track_m(n, e)
+    return TurnPlan(sweeps, y_end, duration - along / model.airspeed_mps), margin, along
 
 
 @dataclass(slots=True)

@@ -13,6 +13,14 @@ an arc of radius ``R`` tangent to both legs taking ``R tan(|dpsi| / 2)`` of it, 
 diameter as the most any leg needs:
 
     L < R min(2, tan(|dpsi_in| / 2) + tan(|dpsi_out| / 2)).
+
+Its sharper corners are turned at the circle where a lead turn does not fit. The paddy
+field's 20 m cross legs, between two 90 deg corners, are such legs (less than ``2 R``,
+77 m). Its 110 m half lines are not, whatever the airspeed: the waypoint in the middle of
+a line is no corner, and the reversal at the line's end needs ``R`` of it. (A rule on
+length alone, ``L < 2 R``, made them short in the campaign's fast runs, where ``R`` passes
+55 m: the guidance then turned off the line at its middle waypoint, reached waypoints as
+"passed" 50 to 100 m from them, and flew loops across the field.)
 """
 
 from __future__ import annotations

@@ -1,10 +1,8 @@
 """Turn planning: which way, and how far, to turn so the aircraft lands on the next line.
 
 At an ordinary corner the guidance starts one turn at its lead point, before the waypoint
-is reached (:mod:`guidance.waypoints`): :func:`lead_distance_m` says from where to look,
-and :func:`single_turn` predicts where a plain turn started now ends, so the turn starts
-when that is on the next line. The rest of this module plans a turn from where a waypoint
-is reached, for the turns a lead turn cannot fly.
+is reached (:mod:`guidance.lead_turns`, with :func:`predict_turn`). This module plans a
+turn from where a waypoint is reached, for the turns a lead turn cannot fly.
 
 When a waypoint is reached the aircraft is still on the old leg, up to 20 m (the proximity
 radius) before the corner, and its turn radius is about 40 m. Turning straight toward the
@@ -43,11 +41,12 @@ turn:
 3. no "CC" lands (rare): take "C".
 
 The plan is a list of heading sweeps ``(direction, angle)`` that
-:class:`TurnExecution` feeds to the smoother as forced-direction turns, so the flown
-reference is the predicted one. The aircraft is not quite on the reference (it lags it
-while the bank builds up): 30 deg before the end of the first of two turns the plan is
-solved again from the state then (:func:`revise_turn`, same shape, only the rest of the
-first turn changes), which takes out most of the error of the roll-in. A prediction costs
+:class:`guidance.turn_execution.TurnExecution` feeds to the smoother as forced-direction
+turns, so the flown reference is the predicted one. The aircraft is not quite on the
+reference (it lags it while the bank builds up): 30 deg before the end of the first of
+two turns the plan is solved again from the state then (:func:`revise_turn`, same shape,
+only the rest of the first turn changes), which takes out most of the error of the
+roll-in. A prediction costs
 a few hundred tracker steps (0.1 to 0.5 ms); plans are made only when a waypoint is
 reached, and revised once.
 """
@@ -57,13 +56,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from itertools import pairwise
+from typing import NamedTuple
 
 from guidance.angles import wrap_pi
 from guidance.cross_track import Leg
 from guidance.smoother import track_heading
 
-__all__ = ["PathOffset", "TurnExecution", "TurnModel", "TurnPlan", "heading_for_course",
-           "lead_distance_m", "plan_turn", "predict_turn", "revise_turn", "single_turn"]
+__all__ = ["DONE_RAD", "TurnModel", "TurnPlan", "TurnStart", "heading_for_course",
+           "leg_heading", "plan_turn", "predict_turn", "revise_turn"]
 
 _TWO_PI = 2.0 * math.pi
 #: A sweep counts as done within this angle of its end, rad (the tracker's linear zone
@@ -142,10 +142,10 @@ def predict_turn(north_m: float, east_m: float, heading_rad: float, rate_radps: 
                  aircraft_heading_rad: float | None = None) -> tuple[float, float, float]:
     """Fly the sweeps with the heading tracker; return ``(north, east, duration)``.
 
-    Mirrors :class:`TurnExecution` step for step: each period the sweep still to go is the
-    tracker's ``to_go``, and a sweep ends within ``DONE_RAD`` of its end. The aircraft's
-    heading follows the reference with the lag ``model.heading_lag_s``, starting from
-    ``aircraft_heading_rad`` (the reference when omitted).
+    Mirrors :class:`guidance.turn_execution.TurnExecution` step for step: each period the
+    sweep still to go is the tracker's ``to_go``, and a sweep ends within ``DONE_RAD`` of its
+    end. The aircraft's heading follows the reference with the lag ``model.heading_lag_s``,
+    starting from ``aircraft_heading_rad`` (the reference when omitted).
     """
     r_max, a_max, dt = (model.turn_rate_limit_radps, model.turn_acceleration_limit_radps2,
                         model.dt_s)
@@ -187,68 +187,40 @@ def heading_for_course(course_rad: float, wind_north_mps: float, wind_east_mps: 
     return course_rad - math.asin(max(-0.9, min(0.9, cross)))
 
 
-def _leg_heading(leg: Leg, model: TurnModel) -> float:
+def leg_heading(leg: Leg, model: TurnModel) -> float:
     """Heading that flies the leg's course in the model's wind."""
     return heading_for_course(leg.course_rad, model.wind_north_mps, model.wind_east_mps,
                               model.airspeed_mps)
 
 
-def lead_distance_m(turn_rad: float, model: TurnModel) -> float:
-    """Nominal lead of a corner: how far before it a plain turn must start to end on the next
-    leg, m.
+class TurnStart(NamedTuple):
+    """Where a turn is planned from: the aircraft's position and the smoother's state now.
 
-    A constant-rate arc of radius ``R = V / r_max`` tangent to both legs starts
-    ``R tan(|dpsi| / 2)`` before the corner. The reference reaches the rate limit only after
-    ``r_max / a_max`` (1.8 s at the defaults) and the aircraft follows it ``heading_lag_s``
-    behind, so the turn starts earlier by about ``V (r_max / (2 a_max) + heading_lag_s)``.
-    The guidance predicts the turn from there on (:func:`single_turn`) to find the
-    exact start; this only says when to begin predicting.
-    """
-    r_max, v = model.turn_rate_limit_radps, model.airspeed_mps
-    half = min(abs(turn_rad), math.radians(179.0)) / 2.0
-    return v / r_max * math.tan(half) + v * (
-        0.5 * r_max / model.turn_acceleration_limit_radps2 + model.heading_lag_s)
-
-
-def single_turn(north_m: float, east_m: float, heading_rad: float, rate_radps: float,
-                leg: Leg, model: TurnModel,
-                aircraft_heading_rad: float | None = None) -> tuple[TurnPlan, float, float] | None:
-    """The plain turn onto the heading of ``leg`` started now, and how far short of its line
-    it ends.
-
-    Parameters are those of :func:`plan_turn`.
-
-    Returns
-    -------
-    tuple or None
-        ``(plan, margin_m, along_m)``: the one-sweep plan; the distance by which it ends
-        short of the line (on the side the aircraft is on now), m, negative when it ends past
-        the line; and how far along the leg it ends, m. None when there is less than 1 deg to
-        turn.
-    """
-    to_go = wrap_pi(_leg_heading(leg, model) - heading_rad)
-    if abs(to_go) < DONE_RAD:
-        return None
-    sweeps = ((1 if to_go > 0 else -1, abs(to_go)),)
-    n, e, duration = predict_turn(north_m, east_m, heading_rad, rate_radps, sweeps, model,
-                                  aircraft_heading_rad)
-    y_start, y_end = leg.cross_track_m(north_m, east_m), leg.cross_track_m(n, e)
-    margin = y_end if y_start > 0 else -y_end if y_start < 0 else -abs(y_end)
-    along = leg.along_track_m(n, e)
-    return TurnPlan(sweeps, y_end, duration - along / model.airspeed_mps), margin, along
-
-
-def plan_turn(north_m: float, east_m: float, heading_rad: float, rate_radps: float, leg: Leg,
-              model: TurnModel, tolerance_m: float, latest_landing_m: float | None = None,
-              aircraft_heading_rad: float | None = None) -> TurnPlan | None:
-    """Plan the turn from the current reference onto the line of ``leg`` (module docstring).
-
-    Parameters
+    Attributes
     ----------
     north_m, east_m : float
         Aircraft position, m.
     heading_rad, rate_radps : float
-        The smoother's heading reference and turn rate now.
+        The smoother's heading reference, rad, and turn rate, rad/s, now.
+    aircraft_heading_rad : float or None
+        The aircraft's heading now, for the lag model; the reference's when None.
+    """
+
+    north_m: float
+    east_m: float
+    heading_rad: float
+    rate_radps: float
+    aircraft_heading_rad: float | None = None
+
+
+def plan_turn(start: TurnStart, leg: Leg, model: TurnModel, tolerance_m: float,
+              latest_landing_m: float | None = None) -> TurnPlan | None:
+    """Plan the turn from the current reference onto the line of ``leg`` (module docstring).
+
+    Parameters
+    ----------
+    start : TurnStart
+        The aircraft's position and the smoother's heading and turn rate now.
     leg : Leg
         The leg whose line to join.
     model : TurnModel
@@ -258,53 +230,68 @@ def plan_turn(north_m: float, east_m: float, heading_rad: float, rate_radps: flo
     latest_landing_m : float, optional
         A two-turn plan must land at most this far along the leg (before the circle of
         the waypoint it leads to); the leg's length when omitted.
-    aircraft_heading_rad : float, optional
-        The aircraft's heading now, for the lag model; the reference's when omitted.
 
     Returns
     -------
     TurnPlan or None
         None when the heading already is the leg's (less than 1 deg to turn).
     """
-    target = _leg_heading(leg, model)
-    to_go = wrap_pi(target - heading_rad)
+    target = leg_heading(leg, model)
+    to_go = wrap_pi(target - start.heading_rad)
     if abs(to_go) < DONE_RAD:
         return None
-    speed = model.airspeed_mps
     latest = leg.length_m if latest_landing_m is None else latest_landing_m
-
-    def predict(sweeps) -> tuple[float, float, float]:
-        """End cross-track error, how far along the leg the turn lands, and the cost: the
-        time to a fixed point far down the leg, less a constant."""
-        n, e, duration = predict_turn(north_m, east_m, heading_rad, rate_radps, sweeps, model,
-                                      aircraft_heading_rad)
-        along = leg.along_track_m(n, e)
-        return leg.cross_track_m(n, e), along, duration - along / speed
-
+    planner = _Planner(start, leg, model, target, tolerance_m, latest)
     single = ((1 if to_go > 0 else -1, abs(to_go)),)
-    y_single, _, cost_single = predict(single)
-    y_start = leg.cross_track_m(north_m, east_m)
+    y_single, _, cost_single = planner.predict(single)
+    y_start = leg.cross_track_m(start.north_m, start.east_m)
     # short of the line (same side as now, not at it): the straight law intercepts it
     if abs(y_single) <= tolerance_m or (y_single * y_start > 0
                                         and abs(y_single) < abs(y_start)):
         return TurnPlan(single, y_single, cost_single)
+    plan = planner.two_turns(to_go)
+    return plan if plan is not None else TurnPlan(single, y_single, cost_single)
 
-    def sweeps_for(s1: int, beta: float):
-        gamma = (s1 * (heading_rad + s1 * beta - target)) % _TWO_PI
+
+@dataclass(frozen=True, slots=True)
+class _Planner:
+    """The search of :func:`plan_turn` for a two-turn plan: ``target`` the leg's heading in
+    the wind, ``latest`` the farthest along the leg a plan may land, m."""
+
+    start: TurnStart
+    leg: Leg
+    model: TurnModel
+    target: float
+    tolerance_m: float
+    latest: float
+
+    def predict(self, sweeps) -> tuple[float, float, float]:
+        """End cross-track error, how far along the leg the turn lands, and the cost: the
+        time to a fixed point far down the leg, less a constant."""
+        start, leg = self.start, self.leg
+        n, e, duration = predict_turn(start.north_m, start.east_m, start.heading_rad,
+                                      start.rate_radps, sweeps, self.model,
+                                      start.aircraft_heading_rad)
+        along = leg.along_track_m(n, e)
+        return leg.cross_track_m(n, e), along, duration - along / self.model.airspeed_mps
+
+    def sweeps_for(self, s1: int, beta: float):
+        """``beta`` in direction ``s1``, then back to the target heading."""
+        gamma = (s1 * (self.start.heading_rad + s1 * beta - self.target)) % _TWO_PI
         if gamma > _TWO_PI - 1e-9:  # beta turns exactly to the target heading
             gamma = 0.0
         return ((s1, beta), (-s1, gamma))
 
-    def solve(s1: int, low: float, y_low: float, high: float, y_high: float):
+    def solve(self, s1: int, low: float, y_low: float, high: float, y_high: float):
         """A plan landing on the line for beta in [low, high], where the end CTE changes
         sign (Illinois regula falsi), or None if it lands too late or not on the line."""
         side = 0
         for _ in range(_ROOT_ITERATIONS):
             beta = (low * y_high - high * y_low) / (y_high - y_low)
-            sweeps = sweeps_for(s1, beta)
-            y, along, cost = predict(sweeps)
-            if abs(y) <= tolerance_m:
-                return TurnPlan(sweeps, y, cost) if along <= latest else None
+            sweeps = self.sweeps_for(s1, beta)
+            y, along, cost = self.predict(sweeps)
+            if abs(y) <= self.tolerance_m:
+                return TurnPlan(sweeps, y, cost) if along <= self.latest else None
             if y * y_high > 0:
                 high, y_high = beta, y
                 if side == -1:
@@ -317,51 +304,55 @@ def plan_turn(north_m: float, east_m: float, heading_rad: float, rate_radps: flo
                 side = 1
         return None
 
-    def scan(s1: int, betas) -> list:
+    def scan(self, s1: int, betas) -> list:
         """Brackets ``(cost, s1, low, y_low, high, y_high)`` of sign changes of the end CTE
         over increasing ``betas`` on which the return sweep varies continuously (it grows
         with beta, and wraps to 0 where beta alone reaches the target heading)."""
         found, previous = [], None
         for beta in betas:
-            sweeps = sweeps_for(s1, beta)
-            y, along, cost = predict(sweeps)
+            sweeps = self.sweeps_for(s1, beta)
+            y, along, cost = self.predict(sweeps)
             # a bracket landing well past `latest` at both ends cannot qualify
             if (previous is not None and previous[1] * y <= 0 and sweeps[1][1] > previous[3]
-                    and min(along, previous[4]) <= latest + _SCAN_MARGIN_M):
+                    and min(along, previous[4]) <= self.latest + _SCAN_MARGIN_M):
                 found.append((min(cost, previous[2]), s1, previous[0], previous[1], beta, y))
             previous = (beta, y, cost, sweeps[1][1], along)
         return found
 
-    # first the overshoot-and-back "S" next to each direction's plain turn, then all of beta
-    for stage in ("s", "all"):
-        brackets = []
-        for s1 in (1, -1):
-            wrap = (s1 * (target - heading_rad)) % _TWO_PI
-            if stage == "s":
-                betas = [wrap, wrap + _S_STEP_RAD] if wrap + _S_STEP_RAD < _TWO_PI else []
-            else:
-                betas = sorted({(k + 0.5) * _TWO_PI / _SCAN_POINTS
-                                for k in range(_SCAN_POINTS)} | {wrap})
-            brackets += scan(s1, [beta for beta in betas if beta > 0.0])
-        plans = [plan for plan in (solve(*bracket[1:]) for bracket in sorted(brackets))
-                 if plan is not None and sum(angle for _, angle in plan.sweeps)
-                 <= abs(to_go) + math.pi]
-        if plans:
-            return min(plans, key=lambda plan: plan.cost_s)
-    return TurnPlan(single, y_single, cost_single)
+    def two_turns(self, to_go: float) -> TurnPlan | None:
+        """The cheapest "CC" that lands, turning at most half a turn more than the plain
+        turn of ``to_go``: first the overshoot-and-back "S" next to each direction's plain
+        turn, then all of beta; None when none lands."""
+        heading_rad, target = self.start.heading_rad, self.target
+        for stage in ("s", "all"):
+            brackets = []
+            for s1 in (1, -1):
+                wrap = (s1 * (target - heading_rad)) % _TWO_PI
+                if stage == "s":
+                    betas = [wrap, wrap + _S_STEP_RAD] if wrap + _S_STEP_RAD < _TWO_PI else []
+                else:
+                    betas = sorted({(k + 0.5) * _TWO_PI / _SCAN_POINTS
+                                    for k in range(_SCAN_POINTS)} | {wrap})
+                brackets += self.scan(s1, [beta for beta in betas if beta > 0.0])
+            plans = [plan for plan in (self.solve(*bracket[1:]) for bracket in sorted(brackets))
+                     if plan is not None and sum(angle for _, angle in plan.sweeps)
+                     <= abs(to_go) + math.pi]
+            if plans:
+                return min(plans, key=lambda plan: plan.cost_s)
+        return None
 
 
-def revise_turn(north_m: float, east_m: float, heading_rad: float, rate_radps: float,
-                leg: Leg, model: TurnModel, tolerance_m: float, direction: int,
-                remaining_rad: float,
-                aircraft_heading_rad: float | None = None) -> TurnPlan | None:
+def revise_turn(start: TurnStart, leg: Leg, model: TurnModel, tolerance_m: float,
+                direction: int, remaining_rad: float) -> TurnPlan | None:
     """Re-solve the first turn of a two-turn plan in flight, from the state now.
 
     The plan keeps its shape, ``direction`` (the first turn's) then back to the leg's
     heading; only how much of the first turn is left changes, searched within 40 deg of
     ``remaining_rad``. None when no such turn lands on the line (the plan in hand stays).
+    Parameters as :func:`plan_turn`'s.
     """
-    target = _leg_heading(leg, model)
+    target = leg_heading(leg, model)
+    north_m, east_m, heading_rad, rate_radps, aircraft_heading_rad = start
 
     def predict(beta: float):
         gamma = (direction * (heading_rad + direction * beta - target)) % _TWO_PI

@@ -8,26 +8,19 @@ as in the paper's "Guidance Algorithm":
 * **approach**: from where the guidance is engaged to the first waypoint;
 * **turn**: onto the next leg at the turn-rate limit, from the corner's *lead point*
   (``lead_turns``, :mod:`guidance.lead_turns`) or, where no lead turn fits, when the
-  waypoint is reached. A
-  turn planned at the waypoint (:mod:`guidance.turns`) is one turn toward the leg when
-  that lands on its line, else away-then-back, which lands on it (an "S" at a corner of
-  90 deg or more, the wide "bulb" turn between the paddy field's lines 20 m apart); the
-  smoother flies it;
+  waypoint is reached. A turn planned at the waypoint (:mod:`guidance.turns`) is one turn
+  toward the leg when that lands on its line, else away-then-back, which lands on it (an
+  "S" at a corner of 90 deg or more, the wide "bulb" turn between the paddy field's lines
+  20 m apart); the smoother flies it;
 * **straight**: along the leg, with the cross-track correction acting only outside the
   no-correction zone ``|CTE| <= max_acceptable_cte_m``;
 * **done**: after the last waypoint (unless ``loop``), holding the last leg's line.
 
 Waypoint reached: inside the proximity circle; or, in a lead turn, past the corner's
-bisector; or, outside a planned turn, past its "finish line" (the normal to the leg
-through it, ``along-track >= leg length``). The last test keeps a waypoint that the
-aircraft cannot enter from being circled: with a 20 m circle and a turn radius near
-40 m, a pure pursuit of a waypoint close abeam orbits it forever.
-
-A lead turn's line flown, CTE and target stay the old leg's until the waypoint is
-reached: inside its circle (the arc of a 90 deg corner passes about 17 m from it), or,
-where the arc cannot enter it (``R (1 / cos(dpsi / 2) - 1) > 20 m``, turns of more than
-about 100 deg: 62 m at the landslide's 135 deg corners), where the aircraft crosses the
-corner's bisector, the middle of the turn.
+bisector (:mod:`guidance.lead_turns`); or, outside a planned turn, past its "finish line"
+(the normal to the leg through it, ``along-track >= leg length``). The last test keeps a
+waypoint that the aircraft cannot enter from being circled: with a 20 m circle and a turn
+radius near 40 m, a pure pursuit of a waypoint close abeam orbits it forever.
 
 A short leg (:meth:`guidance.route.Route.is_short`: the turns at its two corners do not
 both fit on it) cannot be flown as a line: when it becomes active the guidance plans the
@@ -68,7 +61,8 @@ from guidance.route import Route
 from guidance.settings import GuidanceSettings
 from guidance.smoother import ReferenceSmoother
 from guidance.turn_execution import TurnExecution
-from guidance.turns import TurnModel, TurnPlan, heading_for_course, plan_turn, revise_turn
+from guidance.turns import (TurnModel, TurnPlan, TurnStart, heading_for_course, plan_turn,
+                            revise_turn)
 
 # the records are :mod:`guidance.references`'; importers of this module keep them here
 __all__ = ["GuidanceReference", "NavState", "Phase", "ReachEvent", "WaypointGuidance"]
@@ -314,9 +308,9 @@ class WaypointGuidance:
     def _plan_turn(self, north: float, east: float, heading: float) -> None:
         """Plan the turn onto the tracked line from the smoother's state now."""
         smoother = self._smoother
-        plan = plan_turn(north, east, smoother.heading_rad, smoother.turn_rate_radps,
-                         self._track, self._turn_model(), 0.5 * self._zone,
-                         self._track.length_m - self._radius, heading)
+        start = TurnStart(north, east, smoother.heading_rad, smoother.turn_rate_radps, heading)
+        plan = plan_turn(start, self._track, self._turn_model(), 0.5 * self._zone,
+                         self._track.length_m - self._radius)
         self._turn = TurnExecution(plan, smoother.heading_rad) if plan is not None else None
         self._turn_line = self._track
 
@@ -324,9 +318,9 @@ class WaypointGuidance:
         """Re-solve the first turn of the plan being flown from the state now."""
         smoother = self._smoother
         direction, left = self._turn.first_turn_left
-        plan = revise_turn(north, east, smoother.heading_rad, smoother.turn_rate_radps,
-                           self._turn_line, self._turn_model(), 0.5 * self._zone, direction,
-                           left, heading)
+        start = TurnStart(north, east, smoother.heading_rad, smoother.turn_rate_radps, heading)
+        plan = revise_turn(start, self._turn_line, self._turn_model(), 0.5 * self._zone,
+                           direction, left)
         if plan is None:
             self._turn.revised = True  # keep the plan in hand
         else:

@@ -10,15 +10,9 @@ from guidance.angles import wrap_pi
 from guidance.cross_track import Leg
 from guidance.settings import GuidanceSettings
 from guidance.smoother import ReferenceSmoother
+from guidance.lead_turns import lead_distance_m, single_turn
 from guidance.turn_execution import PathOffset, TurnExecution
-from guidance.turns import (
-    TurnModel,
-    TurnPlan,
-    lead_distance_m,
-    plan_turn,
-    predict_turn,
-    single_turn,
-)
+from guidance.turns import TurnModel, TurnPlan, TurnStart, plan_turn, predict_turn
 
 SETTINGS = GuidanceSettings()
 SMOOTHER = ReferenceSmoother(SETTINGS)
@@ -55,7 +49,7 @@ CORNERS = [
 
 @pytest.mark.parametrize("name, north, east, heading, leg", CORNERS, ids=[c[0] for c in CORNERS])
 def test_plans_land_on_the_line_as_executed(name, north, east, heading, leg):
-    plan = plan_turn(north, east, heading, 0.0, leg, MODEL, 1.0, leg.length_m - 20.0)
+    plan = plan_turn(TurnStart(north, east, heading, 0.0), leg, MODEL, 1.0, leg.length_m - 20.0)
     assert abs(plan.end_cross_track_m) <= 1.0
     end = fly_plan(plan, north, east, heading)
     assert leg.cross_track_m(*end) == pytest.approx(plan.end_cross_track_m, abs=1e-6)
@@ -69,7 +63,7 @@ def test_the_paddy_reversal_is_a_bulb():
     about 55 deg, then back toward it through about 235 deg; it lands behind the line's
     start, so the whole line is flown."""
     north, east, heading, leg = CORNERS[3][1:]
-    plan = plan_turn(north, east, heading, 0.0, leg, MODEL, 1.0, leg.length_m - 20.0)
+    plan = plan_turn(TurnStart(north, east, heading, 0.0), leg, MODEL, 1.0, leg.length_m - 20.0)
     (s1, beta), (s2, gamma) = plan.sweeps
     assert (s1, s2) == (1, -1)
     assert 40 < math.degrees(beta) < 75 and 220 < math.degrees(gamma) < 255
@@ -79,7 +73,7 @@ def test_the_paddy_reversal_is_a_bulb():
 
 def test_an_ordinary_corner_is_an_s():
     north, east, heading, leg = CORNERS[0][1:]
-    plan = plan_turn(north, east, heading, 0.0, leg, MODEL, 1.0, leg.length_m - 20.0)
+    plan = plan_turn(TurnStart(north, east, heading, 0.0), leg, MODEL, 1.0, leg.length_m - 20.0)
     (s1, beta), (s2, gamma) = plan.sweeps
     assert s1 == -1 and s2 == 1  # past the new course to the left, then back
     assert beta > math.pi / 2 and beta - gamma == pytest.approx(math.pi / 2, abs=0.02)
@@ -89,7 +83,7 @@ def test_a_turn_that_ends_short_of_the_line_is_a_single_turn():
     """The line 200 m to the right: turning onto its course ends short of it, and the
     straight-phase law intercepts it."""
     leg = Leg(0.0, 200.0, 1000.0, 200.0)
-    plan = plan_turn(0.0, 0.0, math.pi / 2, 0.0, leg, MODEL, 1.0)
+    plan = plan_turn(TurnStart(0.0, 0.0, math.pi / 2, 0.0), leg, MODEL, 1.0)
     assert plan.kind == "C" and plan.sweeps[0][0] == -1
 
 
@@ -102,13 +96,13 @@ def test_a_small_correction_is_never_a_loop():
     model = TurnModel(MODEL.turn_rate_limit_radps, MODEL.turn_acceleration_limit_radps2, 0.1,
                       10.35, -0.064, -0.219, 0.8)
     leg = Leg(-20.0, 0.0, -20.0, -110.0)
-    plan = plan_turn(-16.9, 19.66, -1.6027, -0.0926, leg, model, 1.0, 90.0, -1.4145)
+    plan = plan_turn(TurnStart(-16.9, 19.66, -1.6027, -0.0926, -1.4145), leg, model, 1.0, 90.0)
     assert plan.kind == "C" and plan.sweeps[0][1] < math.radians(5.0)
 
 
 def test_no_plan_when_already_on_course():
     leg = Leg(0.0, 0.0, 100.0, 0.0)
-    assert plan_turn(-5.0, 0.5, math.radians(0.5), 0.0, leg, MODEL, 1.0) is None
+    assert plan_turn(TurnStart(-5.0, 0.5, math.radians(0.5), 0.0), leg, MODEL, 1.0) is None
 
 
 def test_wind_is_in_the_prediction():
@@ -116,7 +110,8 @@ def test_wind_is_in_the_prediction():
                       "turn_acceleration_limit_radps2", "dt_s", "airspeed_mps")),
                       wind_north_mps=1.0, wind_east_mps=0.0)
     north, east, heading, leg = CORNERS[0][1:]
-    plan = plan_turn(north, east, heading, 0.0, leg, model, 1.0, leg.length_m - 20.0)
+    plan = plan_turn(TurnStart(north, east, heading, 0.0), leg, model, 1.0,
+                     leg.length_m - 20.0)
     end = fly_plan(plan, north, east, heading, model)
     assert leg.cross_track_m(*end) == pytest.approx(plan.end_cross_track_m, abs=1e-6)
     assert abs(plan.end_cross_track_m) <= 1.0
