@@ -18,16 +18,17 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from aircraft.earth import GRAVITY_MPS2
 from aircraft.model import NOMINAL_AIRSPEED_MPS
 from guidance.laws import make_guidance
-from guidance.settings import GuidanceSettings
 from guidance.references import NavState, Phase, ReachEvent
+from guidance.settings import GuidanceSettings
 
-__all__ = ["CteStatistics", "KinematicAircraft", "KinematicFlight", "crosswind",
+__all__ = ["CteStatistics", "KinematicAircraft", "KinematicFlight", "StartPose", "crosswind",
            "fly_mission"]
 
 
@@ -42,8 +43,8 @@ class KinematicAircraft:
         Constant airspeed, m/s.
     roll_time_constant_s : float
         Time constant of the bank response to ``phi_ref``, s.
-    wind_north_mps, wind_east_mps : float
-        Constant wind (where the air moves toward), m/s.
+    wind_mps : (float, float)
+        Constant wind ``(north, east)`` (where the air moves toward), m/s.
     step_s : float
         Integration step, s.
     """
@@ -53,12 +54,12 @@ class KinematicAircraft:
 
     def __init__(self, north_m: float = 0.0, east_m: float = 0.0, altitude_m: float = 100.0,
                  heading_rad: float = 0.0, *, airspeed_mps: float = NOMINAL_AIRSPEED_MPS,
-                 roll_time_constant_s: float = 0.3, wind_north_mps: float = 0.0,
-                 wind_east_mps: float = 0.0, step_s: float = 0.01) -> None:
+                 roll_time_constant_s: float = 0.3,
+                 wind_mps: tuple[float, float] = (0.0, 0.0), step_s: float = 0.01) -> None:
         self.north_m, self.east_m, self.altitude_m = north_m, east_m, altitude_m
         self.heading_rad, self.bank_rad = heading_rad, 0.0
         self.airspeed_mps = airspeed_mps
-        self.wind_north_mps, self.wind_east_mps = wind_north_mps, wind_east_mps
+        self.wind_north_mps, self.wind_east_mps = wind_mps
         self.step_s = step_s
         self._decay = 1.0 - math.exp(-step_s / roll_time_constant_s)
         self._turn_gain = GRAVITY_MPS2 / airspeed_mps
@@ -195,6 +196,22 @@ class KinematicFlight:
                              tuple(unsettled))
 
 
+class StartPose(NamedTuple):
+    """Where a kinematic flight starts (wings level).
+
+    Attributes
+    ----------
+    north_m, east_m : float
+        Position, m; home (the origin) by default.
+    heading_rad : float or None
+        Heading, rad; toward the first waypoint when None.
+    """
+
+    north_m: float = 0.0
+    east_m: float = 0.0
+    heading_rad: float | None = None
+
+
 def crosswind(mission, speed_mps: float) -> tuple[float, float]:
     """A wind of ``speed_mps`` blowing across the mission's first leg, toward its left,
     ``(north, east)`` m/s."""
@@ -208,8 +225,8 @@ def crosswind(mission, speed_mps: float) -> tuple[float, float]:
 def fly_mission(mission, settings: GuidanceSettings | None = None, *,
                 wind_mps: tuple[float, float] = (0.0, 0.0), loop: bool = False,
                 max_time_s: float | None = None, roll_time_constant_s: float = 0.3,
-                start: tuple[float, float] | None = None,
-                start_heading_rad: float | None = None, law: str = "paper") -> KinematicFlight:
+                start: StartPose | tuple[float, ...] | None = None,
+                law: str = "paper") -> KinematicFlight:
     """Fly a mission with the kinematic aircraft and a guidance law (:mod:`guidance.laws`).
 
     Parameters
@@ -226,10 +243,8 @@ def fly_mission(mission, settings: GuidanceSettings | None = None, *,
         Time limit, s; by default twice the path length over the airspeed plus 300 s.
     roll_time_constant_s : float, optional
         Bank response lag, s.
-    start : (north, east), optional
-        Starting position, m; home (the origin) by default.
-    start_heading_rad : float, optional
-        Initial heading; toward the first waypoint by default.
+    start : StartPose or (north, east[, heading]), optional
+        Starting position, m, and heading, rad: home, toward the first waypoint, by default.
     law : str, optional
         ``paper`` (the waypoint guidance and its heading loop, the default), ``l1`` or
         ``npfg`` (:func:`guidance.laws.make_guidance`).
@@ -237,7 +252,7 @@ def fly_mission(mission, settings: GuidanceSettings | None = None, *,
     settings = settings if settings is not None else GuidanceSettings()
     guidance = make_guidance(law, mission, settings, loop=loop)
     points = guidance.points
-    north0, east0 = start if start is not None else (0.0, 0.0)
+    north0, east0, start_heading_rad = StartPose(*start) if start is not None else StartPose()
     if start_heading_rad is None:
         start_heading_rad = math.atan2(points[0][1] - east0, points[0][0] - north0)
     if max_time_s is None:
@@ -247,7 +262,7 @@ def fly_mission(mission, settings: GuidanceSettings | None = None, *,
     aircraft = KinematicAircraft(north0, east0, points[0][2], start_heading_rad,
                                  airspeed_mps=settings.airspeed_mps,
                                  roll_time_constant_s=roll_time_constant_s,
-                                 wind_north_mps=wind_mps[0], wind_east_mps=wind_mps[1])
+                                 wind_mps=(wind_mps[0], wind_mps[1]))
     dt = settings.guidance_period_s
     steps = int(round(max_time_s / dt))
     rows = []

@@ -26,7 +26,7 @@ def test_steady_turn_radius_is_v2_over_g_tan_phi():
 
 
 def test_wind_drifts_the_track():
-    aircraft = KinematicAircraft(0.0, 0.0, 100.0, 0.0, wind_north_mps=0.0, wind_east_mps=1.0)
+    aircraft = KinematicAircraft(0.0, 0.0, 100.0, 0.0, wind_mps=(0.0, 1.0))
     aircraft.advance(0.0, 100.0, 10.0)
     assert (aircraft.north_m, aircraft.east_m) == pytest.approx((135.0, 10.0))
     nav = aircraft.nav_state()

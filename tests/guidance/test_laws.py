@@ -32,8 +32,8 @@ def test_paper_is_the_waypoint_guidance_and_heading_loop_bit_for_bit():
     settings = GuidanceSettings()
     adapter = make_guidance("paper", MISSION, settings)
     guidance, loop = WaypointGuidance(MISSION, settings), HeadingLoop(settings)
-    a = KinematicAircraft(-50.0, 10.0, 100.0, 0.1, wind_north_mps=1.0, wind_east_mps=-2.0)
-    b = KinematicAircraft(-50.0, 10.0, 100.0, 0.1, wind_north_mps=1.0, wind_east_mps=-2.0)
+    a = KinematicAircraft(-50.0, 10.0, 100.0, 0.1, wind_mps=(1.0, -2.0))
+    b = KinematicAircraft(-50.0, 10.0, 100.0, 0.1, wind_mps=(1.0, -2.0))
     for _ in range(1500):
         nav_a, nav_b = a.nav_state(), b.nav_state()
         assert nav_a == nav_b

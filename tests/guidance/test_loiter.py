@@ -36,8 +36,7 @@ def fly(guidance, aircraft, seconds, settings=SETTINGS):
 @pytest.mark.parametrize("wind", [(0.0, 0.0), (1.0, -0.6)])
 def test_from_far_away_onto_the_circle(clockwise, wind):
     guidance = LoiterGuidance(SETTINGS, 100.0, -50.0, 120.0, 60.0, clockwise=clockwise)
-    aircraft = KinematicAircraft(-400.0, 300.0, 100.0, 0.5, wind_north_mps=wind[0],
-                                 wind_east_mps=wind[1])
+    aircraft = KinematicAircraft(-400.0, 300.0, 100.0, 0.5, wind_mps=wind)
     rows = fly(guidance, aircraft, 240.0)
     distance = np.array([r[0] for r in rows])
     # it heads for the circle: 640 m away at 13.5 m/s, on it within 60 s

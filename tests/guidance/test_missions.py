@@ -203,11 +203,10 @@ def test_paddy_at_the_sweeps_fastest_airspeed(missions):
     turns more than asked, against 318 s at 13.5 m/s."""
     mission = missions["paddy"]
     first = mission.waypoints[0]
-    start = (first.north_m, first.east_m)
+    start = (first.north_m, first.east_m, 0.5 * math.pi)
     fast = settings_at(1.3 * SETTINGS.airspeed_mps)
     assert 2.0 * fast.turn_radius_m > mission.waypoints[1].east_m - first.east_m
-    flights = {settings.airspeed_mps: fly_mission(mission, settings, start=start,
-                                                  start_heading_rad=0.5 * math.pi)
+    flights = {settings.airspeed_mps: fly_mission(mission, settings, start=start)
                for settings in (SETTINGS, fast)}
     flight = flights[fast.airspeed_mps]
     assert flight.done

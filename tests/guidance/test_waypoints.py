@@ -70,8 +70,7 @@ def corner(turn_deg: float) -> list[tuple[float, float, float]]:
 
 def fly_corner(turn_deg: float, **changes):
     """The kinematic aircraft from 100 m before waypoint 0, on the line of the first leg."""
-    return fly_mission(corner(turn_deg), GuidanceSettings(**changes), start=(-100.0, 0.0),
-                       start_heading_rad=0.0)
+    return fly_mission(corner(turn_deg), GuidanceSettings(**changes), start=(-100.0, 0.0, 0.0))
 
 
 def assert_one_turn(flight, turn_deg):
