@@ -51,8 +51,8 @@ from .reference_governor import govern
 from .uncertainty import hat_weights
 
 __all__ = ["AttitudeReference", "LoopStepRecord", "AutopilotOutput",
-           "Autopilot", "SMPCAutopilot", "LoopController", "step_both", "nominal_model",
-           "loop_controllers"]
+           "Autopilot", "TwoLoopAutopilot", "SMPCAutopilot", "LoopController",
+           "nominal_model", "loop_controllers"]
 
 
 class AttitudeReference(NamedTuple):
@@ -317,8 +317,81 @@ def loop_controllers(long_design, lat_design, backend: str, soft_fallback=True
             LoopController(lat_design, backend, soft("lateral")))
 
 
-class SMPCAutopilot:
-    """Sample-based SMPC autopilot for both loops (module docstring).
+class TwoLoopAutopilot:
+    """Both loops' offset-free step (:meth:`step`) and its bookkeeping: the steps by kind
+    and the operating point of the last airspeed reference. The base of
+    :class:`SMPCAutopilot` and :class:`~smpc_autopilot.lqmpc.LQMPCAutopilot`.
+
+    Parameters
+    ----------
+    longitudinal, lateral : LoopDesign
+    period_s : float
+    trim_schedule : TrimSchedule or None
+        The longitudinal operating points by airspeed (None: the design's trim); a caller
+        that knows the aircraft's mass may replace the attribute.
+    backend : str
+        ``"piqp"`` or ``"daqp"``.
+    soft_fallback : bool or tuple of str
+        Loops that try the exact-penalty soft QP before the linear-feedback fallback.
+    """
+
+    def __init__(self, longitudinal, lateral, period_s: float, trim_schedule, backend: str,
+                 soft_fallback: bool | tuple):
+        self.period_s = float(period_s)
+        self.trim_schedule = trim_schedule
+        self.long, self.lat = loop_controllers(longitudinal, lateral, backend, soft_fallback)
+        # (schedule, u_ref, (x_op, u_op)) of the last lookup
+        self._operating_point: tuple | None = None
+
+    @property
+    def fallback_counts(self) -> dict:
+        return {"longitudinal": self.long.fallback_count, "lateral": self.lat.fallback_count,
+                "steps": self.long.steps}
+
+    @property
+    def loop_steps(self) -> dict:
+        """Steps by kind per loop: ``{"longitudinal": {"hard", "soft", "feedback"}, ...}``."""
+        return {"longitudinal": dict(self.long.counts), "lateral": dict(self.lat.counts)}
+
+    def operating_point(self, u_ref_mps: float) -> tuple[np.ndarray, np.ndarray]:
+        """(x_op, u_op) of the longitudinal loop: the trim scheduled at ``u_ref_mps``, or the
+        design's trim without a schedule. A mission holds u_ref for minutes: the last
+        lookup is kept (for the schedule it was made with)."""
+        schedule = self.trim_schedule
+        if schedule is None:
+            return self.long.loop.x_trim, self.long.loop.u_trim
+        cached = self._operating_point
+        if cached is not None and cached[0] is schedule and cached[1] == u_ref_mps:
+            return cached[2]
+        x_op, u_op = schedule.at(u_ref_mps)
+        self._operating_point = (schedule, u_ref_mps, (x_op, u_op))
+        return x_op, u_op
+
+    def step(self, x_long, x_lat, reference: AttitudeReference) -> AutopilotOutput:
+        """One step of both loops; x_long = [u, alpha, theta, q, h], x_lat = [v, p, r, phi]
+        (SI): the longitudinal one about the trim scheduled at ``u_ref`` with the measured
+        bank's coordinated-turn load as known disturbance, the lateral one about wings-level
+        trim toward phi_ref (module docstring)."""
+        long, lat = self.long, self.lat
+        L, T = long.loop, lat.loop
+        x_long = np.asarray(x_long, float)
+        x_lat = np.asarray(x_lat, float)
+        x_op, u_op = self.operating_point(reference.u_ref_mps)
+        phi = float(x_lat[T.states.index("phi")])
+        d_turn = coordinated_turn_disturbance(L.states, phi, float(x_long[L.states.index("u")]),
+                                              L.dt_s)
+        u_long, rec_long = long.track(x_long, x_op, u_op,
+                                      np.array([reference.u_ref_mps, reference.h_ref_m]),
+                                      d_known=d_turn)
+        u_lat, rec_lat = lat.track(x_lat, T.x_trim, T.u_trim, np.array([reference.phi_ref_rad]))
+        cmd = Command(throttle=float(u_long[0]), elevator=float(u_long[1]),
+                      aileron=float(u_lat[0]))
+        return AutopilotOutput(command=cmd, longitudinal=rec_long, lateral=rec_lat)
+
+
+class SMPCAutopilot(TwoLoopAutopilot):
+    """Sample-based SMPC autopilot for both loops (module docstring), at the design's
+    period (0.1 s).
 
     Parameters
     ----------
@@ -333,55 +406,6 @@ class SMPCAutopilot:
 
     def __init__(self, design, backend: str = "piqp", soft_fallback: bool | tuple = True):
         self.design = design
-        self.period_s = float(design.longitudinal.dt_s)
-        #: The longitudinal operating points by airspeed (the design's, at the nominal
-        #: mass); a caller that knows the aircraft's mass may replace it.
-        self.trim_schedule = design.trim_schedule
-        self.long, self.lat = loop_controllers(design.longitudinal, design.lateral, backend,
-                                               soft_fallback)
-
-    @property
-    def fallback_counts(self) -> dict:
-        return {"longitudinal": self.long.fallback_count, "lateral": self.lat.fallback_count,
-                "steps": self.long.steps}
-
-    @property
-    def loop_steps(self) -> dict:
-        """Steps by kind per loop: ``{"longitudinal": {"hard", "soft", "feedback"}, ...}``."""
-        return {"longitudinal": dict(self.long.counts), "lateral": dict(self.lat.counts)}
-
-    def step(self, x_long, x_lat, reference: AttitudeReference) -> AutopilotOutput:
-        """One 0.1 s step; x_long = [u, alpha, theta, q, h], x_lat = [v, p, r, phi] (SI)."""
-        return step_both(self, self.trim_schedule, x_long, x_lat, reference)
-
-
-def step_both(autopilot, schedule, x_long, x_lat, reference: AttitudeReference
-              ) -> AutopilotOutput:
-    """Both loops' offset-free step (``autopilot.long``, ``autopilot.lat``): the longitudinal
-    one about the trim scheduled at ``u_ref`` with the measured bank's coordinated-turn load
-    as known disturbance, the lateral one about wings-level trim toward phi_ref (module
-    docstring)."""
-    long, lat = autopilot.long, autopilot.lat
-    L, T = long.loop, lat.loop
-    x_long = np.asarray(x_long, float)
-    x_lat = np.asarray(x_lat, float)
-    if schedule is None:
-        x_op, u_op = L.x_trim, L.u_trim
-    else:
-        # a mission holds u_ref for minutes: the last lookup is kept (read, never written)
-        cached = getattr(autopilot, "_operating_point", None)
-        if cached is not None and cached[0] is schedule and cached[1] == reference.u_ref_mps:
-            x_op, u_op = cached[2]
-        else:
-            x_op, u_op = schedule.at(reference.u_ref_mps)
-            autopilot._operating_point = (schedule, reference.u_ref_mps, (x_op, u_op))
-    phi = float(x_lat[T.states.index("phi")])
-    d_turn = coordinated_turn_disturbance(L.states, phi, float(x_long[L.states.index("u")]),
-                                          L.dt_s)
-    u_long, rec_long = long.track(x_long, x_op, u_op,
-                                  np.array([reference.u_ref_mps, reference.h_ref_m]),
-                                  d_known=d_turn)
-    u_lat, rec_lat = lat.track(x_lat, T.x_trim, T.u_trim, np.array([reference.phi_ref_rad]))
-    cmd = Command(throttle=float(u_long[0]), elevator=float(u_long[1]),
-                  aileron=float(u_lat[0]))
-    return AutopilotOutput(command=cmd, longitudinal=rec_long, lateral=rec_lat)
+        # the trim schedule is the design's, at the nominal mass
+        super().__init__(design.longitudinal, design.lateral, design.longitudinal.dt_s,
+                         design.trim_schedule, backend, soft_fallback)

@@ -18,9 +18,12 @@ import time
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
-from .autopilot import AttitudeReference, AutopilotOutput, loop_controllers, step_both
+from .autopilot import TwoLoopAutopilot
+from .constraint_rows import ConstraintRows, input_sign_row
 from .cost import expected_cost_matrix
-from .design import LoopDesign, default_models_provider, input_sign_row, loop_limits
+from .design import default_models_provider
+from .loop_design import LoopDesign, LoopDesignInfo
+from .loop_problem import loop_limits
 from .sampling import UncertaintySamples
 from .settings import SMPCSettings
 from .tightening import ConstraintSpec, first_step_input_rows, sampled_groups
@@ -55,39 +58,35 @@ def lqmpc_loop_design(name: str, model, settings: SMPCSettings) -> LoopDesign:
     spec = ConstraintSpec(state_box=box, u_lo=u_min - u_trim, u_hi=u_max - u_trim,
                           noise=np.zeros(n))
     samples = UncertaintySamples(s=np.zeros((1, T, 3)), w=np.zeros((1, T, n)))
-    rows, rhs, kinds, rows_u = [], [], [], []
+    rows = ConstraintRows(n=n, m=m, decisions=T * m)
     for grp in sampled_groups(_NominalModel(A, B), K, samples, spec, T):
         if grp.kind == "terminal_input":
             continue           # classical MPC: no terminal set beyond the state box
         for side, (a, b) in zip((1.0, -1.0), grp.one_sided()):
-            rows.append(a[0])
-            rhs.append(float(b[0]))
-            kinds.append(grp.kind)
-            rows_u.append(input_sign_row(grp.kind, grp.index, side, m))
+            rows.add(grp.kind, a[0], float(b[0]),
+                     gu=input_sign_row(grp.kind, grp.index, side, m))
     A0, b0 = first_step_input_rows(K, spec, T)
-    rows += list(A0)
-    rhs += list(b0)
-    kinds += ["first_step_input"] * len(b0)
-    rows_u += list(np.vstack([np.eye(m), -np.eye(m)]))
-    Z = np.array(rows)
+    for a, bval, gu in zip(A0, b0, np.vstack([np.eye(m), -np.eye(m)])):
+        rows.add("first_step_input", a, bval, gu=gu)
+    c = rows.stacked()
     # classical MPC: v is free (u = K dx + v); a wide box only keeps the QP bounded
     v_box = np.tile(1e3 * (spec.u_hi - spec.u_lo), T)
     rho = np.array([np.max(np.abs(np.linalg.eigvals(A + B @ K)))])
-    info = {"samples_per_constraint": 1, "constraints_sampled": len(rhs),
-            "constraints_after_reduction": len(rhs), "design_time_s": time.perf_counter() - t0,
-            "feasible_at_trim": True, "reduction_method": "none", "counts_by_kind": {},
-            "row_kinds": kinds}
+    info = LoopDesignInfo(samples_per_constraint=1, constraints_sampled=len(c),
+                          constraints_after_reduction=len(c),
+                          design_time_s=time.perf_counter() - t0, feasible_at_trim=True,
+                          reduction_method="none", counts_by_kind={},
+                          row_kinds=c.kinds.tolist())
     return LoopDesign(
         name=name, states=tuple(model.states), inputs=tuple(model.inputs), dt_s=float(model.dt_s),
         horizon_steps=T, x_trim=np.asarray(model.x_trim, float), u_trim=u_trim, u_min=u_min,
-        u_max=u_max, state_box=box, K=K, P=P, P_expected=P, S=S, G_v=Z[:, n:],
-        G_t=np.zeros((len(rhs), T * m)), G_x=Z[:, :n], G_ax=np.zeros((len(rhs), n)),
-        h=np.array(rhs), v_lo=-v_box, v_hi=v_box,
+        u_max=u_max, state_box=box, K=K, P=P, P_expected=P, S=S, G_v=c.G_v, G_t=c.G_t,
+        G_x=c.G_x, G_ax=c.G_ax, h=c.h, v_lo=-v_box, v_hi=v_box,
         dx_domain=np.full(n, np.inf), spectral_radii=rho, A_grid=A[None], B_grid=B[None],
-        lyap_vertex_max=np.zeros(1), info=info, G_u=np.array(rows_u))
+        lyap_vertex_max=np.zeros(1), info=info, G_u=c.G_u)
 
 
-class LQMPCAutopilot:
+class LQMPCAutopilot(TwoLoopAutopilot):
     """LQMPC for both loops with the SMPC's interface (``period_s``, ``step``).
 
     Parameters
@@ -111,23 +110,8 @@ class LQMPCAutopilot:
         provider = models_provider or default_models_provider()
         lm = provider(mass_scale=1.0, speed_scale=1.0, inertia_scale=1.0, dt_s=dt_s)
         self.settings = settings
-        self.period_s = float(dt_s)
         self.longitudinal = lqmpc_loop_design("longitudinal", lm.longitudinal, settings)
         self.lateral = lqmpc_loop_design("lateral", lm.lateral, settings)
-        self.long, self.lat = loop_controllers(self.longitudinal, self.lateral, backend,
-                                               soft_fallback)
         # the same trim schedule as the SMPC: the comparison is of the controllers
-        self.trim_schedule = trim_schedule_from_provider(provider, dt_s)
-
-    @property
-    def fallback_counts(self) -> dict:
-        return {"longitudinal": self.long.fallback_count, "lateral": self.lat.fallback_count,
-                "steps": self.long.steps}
-
-    @property
-    def loop_steps(self) -> dict:
-        """Steps by kind per loop: ``{"longitudinal": {"hard", "soft", "feedback"}, ...}``."""
-        return {"longitudinal": dict(self.long.counts), "lateral": dict(self.lat.counts)}
-
-    def step(self, x_long, x_lat, reference: AttitudeReference) -> AutopilotOutput:
-        return step_both(self, self.trim_schedule, x_long, x_lat, reference)
+        super().__init__(self.longitudinal, self.lateral, dt_s,
+                         trim_schedule_from_provider(provider, dt_s), backend, soft_fallback)
