@@ -97,17 +97,11 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
         autopilot = None if autopilot_for is None else autopilot_for(settings, spec)
         flight = sil.fly(settings, spec, observer=observer, navigator=navigator,
                          autopilot=autopilot)
+    except sil.FlightFailed as failed:  # the loop's error, with what was flown before it
+        return _failed_outcome(settings, spec, failed.__cause__, start, failed.partial_log,
+                               failed.loop_steps)
     except Exception as exc:  # noqa: BLE001 - a run's failure must not stop the campaign
-        wall = time.perf_counter() - start
-        partial = getattr(exc, "partial_log", None)
-        metrics = (compute_metrics(partial, *_heading_yardsticks(settings, spec))
-                   if partial is not None and len(partial) else None)
-        frame = traceback.extract_tb(exc.__traceback__)[-1]
-        reason = (f"{type(exc).__name__}: {exc} "
-                  f"({Path(frame.filename).name}:{frame.lineno})")
-        # the steps flown before the failure; None when the flight did not start its loop
-        extra = {"loop_steps": getattr(exc, "loop_steps", None)}
-        return RunOutcome(RunRecord(spec, FAILED, reason, wall, metrics, extra), partial)
+        return _failed_outcome(settings, spec, exc, start)  # before the loop: nothing flown
     finally:
         if link is not None:
             link.end_flight("run finished", accept_uploads=False)
@@ -120,6 +114,23 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
         reason = (f"mission not finished after {metrics.sim_time_s:.0f} s simulated "
                   f"({metrics.waypoints_reached} waypoints reached)")
     return RunOutcome(RunRecord(spec, status, reason, wall, metrics, flight.extra), flight.log)
+
+
+def _failed_outcome(settings: CampaignSettings, spec: RunSpec, error: BaseException,
+                    start: float, partial: FlightLog | None = None,
+                    loop_steps: dict | None = None) -> RunOutcome:
+    """The failed record of a run that ``error`` ended: its reason names the error's type,
+    message and where it was raised; its metrics are those of the ``partial`` log flown
+    before it, its ``loop_steps`` the steps flown (both None when the flight did not start
+    its loop)."""
+    wall = time.perf_counter() - start
+    metrics = (compute_metrics(partial, *_heading_yardsticks(settings, spec))
+               if partial is not None and len(partial) else None)
+    frame = traceback.extract_tb(error.__traceback__)[-1]
+    reason = (f"{type(error).__name__}: {error} "
+              f"({Path(frame.filename).name}:{frame.lineno})")
+    extra = {"loop_steps": loop_steps}
+    return RunOutcome(RunRecord(spec, FAILED, reason, wall, metrics, extra), partial)
 
 
 def _heading_yardsticks(settings: CampaignSettings, spec: RunSpec) -> tuple[float, float]:

@@ -35,10 +35,8 @@ from campaigns.montecarlo import RunSpec
 from campaigns.settings import LOG_DT_S, CampaignSettings
 from guidance.settings import GUIDANCE_PERIOD_S
 
-__all__ = ["Flight", "fly", "time_cap_s", "plant_settings_for",
+__all__ = ["Flight", "FlightFailed", "fly", "time_cap_s", "plant_settings_for",
            "guidance_settings_for", "make_autopilot", "prepare"]
-
-
 
 
 # Per-process caches: a worker loads the mission and the offline design once, not per run.
@@ -52,6 +50,30 @@ class Flight:
 
     log: FlightLog
     extra: dict = field(default_factory=dict)
+
+
+class FlightFailed(Exception):
+    """A flight that failed inside its loop, raised ``from`` the error that ended it (the
+    plant's divergence, a guidance or autopilot error) with that error's message.
+
+    Parameters
+    ----------
+    partial_log : FlightLog
+        The log flown before the failure (possibly empty).
+    loop_steps : dict
+        The autopilot steps flown before the failure, counted as in a run record
+        (:meth:`campaigns.sil.loop_steps.LoopStepCounts.to_dict`).
+    message : str
+        The original error's message (``str(error)``).
+    """
+
+    def __init__(self, partial_log: FlightLog, loop_steps: dict, message: str = ""):
+        super().__init__(message)
+        self.partial_log = partial_log
+        self.loop_steps = loop_steps
+
+    def __reduce__(self):  # picklable across a pool, with its fields
+        return type(self), (self.partial_log, self.loop_steps, str(self))
 
 
 def mission_for(path: str):
@@ -233,9 +255,11 @@ def fly(settings: CampaignSettings, spec: RunSpec, observer=None, navigator=None
 
     Raises
     ------
-    Exception
-        Whatever the plant, guidance or autopilot raised (e.g. the plant's divergence); the
-        log flown so far is attached as ``exc.partial_log``.
+    FlightFailed
+        When the plant, guidance or autopilot raised inside the loop (e.g. the plant's
+        divergence): chained ``from`` that error, with the log and the loop steps flown so
+        far. An error before the loop starts (building the plant or the autopilot) is
+        raised as it is.
     """
     from aircraft.plant import Plant
     from guidance.heading_loop import HeadingLoop
@@ -310,9 +334,8 @@ def fly(settings: CampaignSettings, spec: RunSpec, observer=None, navigator=None
                     break
             step(command, block)
     except Exception as exc:
-        exc.partial_log = FlightLog(COLUMNS, data[:rows].copy())
-        exc.loop_steps = loop_steps.to_dict()  # the steps flown before the failure
-        raise
+        raise FlightFailed(FlightLog(COLUMNS, data[:rows].copy()), loop_steps.to_dict(),
+                           str(exc)) from exc
     log = FlightLog(COLUMNS, data[:rows].copy())
     return Flight(log, {"time_cap_s": cap,
                         "turn_rate_limit_dps": gsettings.turn_rate_limit_dps,

@@ -175,7 +175,7 @@ class Vehicle:
                 self.link.end_flight("flight interrupted", mavlink.MAV_SEVERITY_WARNING)
                 raise
             except Exception as error:  # noqa: BLE001 - a failed flight must not end the vehicle
-                partial = getattr(error, "partial_log", None)
+                partial = error.partial_log if isinstance(error, sil.FlightFailed) else None
                 flown = partial["time_s"][-1] if partial is not None and len(partial) else 0.0
                 text = " ".join(f"flight failed after {flown:.1f} s: {error}".split())
                 self.link.end_flight(text[:200], mavlink.MAV_SEVERITY_ERROR)
