@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PATH_WINDOW_M", "LOOKAHEAD_LEGS", "TrackDeviation", "path_progress",
+__all__ = ["PATH_WINDOW_M", "LOOKAHEAD_LEGS", "Track", "TrackDeviation", "path_progress",
            "time_aligned_deviation", "path_aligned_deviation", "deviation_profile",
            "resample_polyline"]
 
@@ -42,6 +42,38 @@ __all__ = ["PATH_WINDOW_M", "LOOKAHEAD_LEGS", "TrackDeviation", "path_progress",
 PATH_WINDOW_M = 50.0
 #: Legs ahead of the current one that :func:`path_progress` may move to at each sample.
 LOOKAHEAD_LEGS = 3
+
+
+@dataclass(frozen=True)
+class Track:
+    """One run's track as path alignment sees it: its samples' times, positions and
+    progress along the planned path (float arrays of one length).
+
+    Attributes
+    ----------
+    time_s : numpy.ndarray
+        Sample times, s.
+    north_m, east_m, h_m : numpy.ndarray
+        Position about the mission's home and altitude, m.
+    progress_m : numpy.ndarray
+        Progress along the planned path, m (:func:`path_progress`).
+    """
+
+    time_s: np.ndarray
+    north_m: np.ndarray
+    east_m: np.ndarray
+    h_m: np.ndarray
+    progress_m: np.ndarray
+
+    def __post_init__(self):
+        for name in ("time_s", "north_m", "east_m", "h_m", "progress_m"):
+            object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=float))
+
+    @classmethod
+    def from_log(cls, log, progress_m) -> Track:
+        """The track of a flight log (its ``time_s, north_m, east_m, h_m`` columns) with
+        the progress ``progress_m`` of its samples."""
+        return cls(log["time_s"], log["north_m"], log["east_m"], log["h_m"], progress_m)
 
 
 @dataclass(frozen=True)
@@ -163,14 +195,16 @@ def time_aligned_deviation(ref_t, ref_n, ref_e, ref_h, new_t, new_n, new_e, new_
                                        np.flatnonzero(inside), nearest)
 
 
-def deviation_profile(s_a, n_a, e_a, h_a, s_b, n_b, e_b, h_b, window_m):
+def deviation_profile(a: Track, b: Track, window_m: float = PATH_WINDOW_M
+                      ) -> tuple[np.ndarray, np.ndarray]:
     """Per-sample deviation of track a from track b under path alignment (see
     :func:`_profile`): ``(horizontal, vertical)``."""
-    horizontal, vertical, _ = _profile(s_a, n_a, e_a, h_a, s_b, n_b, e_b, h_b, window_m)
+    horizontal, vertical, _ = _profile(a, b, window_m)
     return horizontal, vertical
 
 
-def _profile(s_a, n_a, e_a, h_a, s_b, n_b, e_b, h_b, window_m):
+def _profile(a: Track, b: Track, window_m: float
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per-sample deviation of track a from track b under path alignment.
 
     Returns ``(horizontal, vertical)``, one value per sample of a: the distance to the
@@ -180,6 +214,8 @@ def _profile(s_a, n_a, e_a, h_a, s_b, n_b, e_b, h_b, window_m):
     b's first or last sample with the projection clamped there (a is beyond b's ends).
     The third array is the sample of b nearest the matched point (-1 where unmatched).
     """
+    s_a, n_a, e_a, h_a = a.progress_m, a.north_m, a.east_m, a.h_m
+    s_b, n_b, e_b, h_b = b.progress_m, b.north_m, b.east_m, b.h_m
     horizontal = np.full(s_a.size, np.nan)
     vertical = np.full(s_a.size, np.nan)
     match = np.full(s_a.size, -1, dtype=int)
@@ -219,20 +255,17 @@ def _profile(s_a, n_a, e_a, h_a, s_b, n_b, e_b, h_b, window_m):
     return horizontal, vertical, match
 
 
-def path_aligned_deviation(ref_t, ref_n, ref_e, ref_h, ref_s, new_t, new_n, new_e, new_h,
-                           new_s, window_m: float = PATH_WINDOW_M) -> TrackDeviation:
+def path_aligned_deviation(ref: Track, new: Track, window_m: float = PATH_WINDOW_M
+                           ) -> TrackDeviation:
     """Deviation between the tracks matched by progress along the planned path (see the
-    module docstring); ``ref_s`` and ``new_s`` from :func:`path_progress`."""
-    arrays = [np.asarray(a, dtype=float) for a in (ref_t, ref_n, ref_e, ref_h, ref_s,
-                                                    new_t, new_n, new_e, new_h, new_s)]
-    rt, rn, re, rh, rs, nt, nn, ne, nh, ns = arrays
-    h1, v1, m1 = _profile(rs, rn, re, rh, ns, nn, ne, nh, window_m)
-    h2, v2, m2 = _profile(ns, nn, ne, nh, rs, rn, re, rh, window_m)
+    module docstring); their progress from :func:`path_progress`."""
+    h1, v1, m1 = _profile(ref, new, window_m)
+    h2, v2, m2 = _profile(new, ref, window_m)
     horizontal = np.concatenate([h1, h2])
     vertical = np.concatenate([v1, v2])
-    times = np.concatenate([rt, nt])
-    ref_rows = np.concatenate([np.arange(rs.size), m2])
-    new_rows = np.concatenate([m1, np.arange(ns.size)])
+    times = np.concatenate([ref.time_s, new.time_s])
+    ref_rows = np.concatenate([np.arange(ref.progress_m.size), m2])
+    new_rows = np.concatenate([m1, np.arange(new.progress_m.size)])
     matched = np.isfinite(horizontal)
     return TrackDeviation.from_samples(horizontal[matched], vertical[matched], times[matched],
                                        int(np.sum(~matched)), ref_rows[matched],

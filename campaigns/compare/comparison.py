@@ -24,8 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from campaigns.compare.align import (TrackDeviation, path_aligned_deviation, path_progress,
-                                     resample_polyline, time_aligned_deviation)
+from campaigns.compare.align import (Track, TrackDeviation, path_aligned_deviation,
+                                     path_progress, resample_polyline,
+                                     time_aligned_deviation)
 from campaigns.compare.inputs import (CampaignData, RunData,
                                       check_same_scenario, load_input, pair_runs,
                                       planned_path_of)
@@ -162,19 +163,20 @@ def _violation(ref: dict, new: dict, tol: float) -> MetricResult:
     return MetricResult("violation_fraction", a_worst, b_worst, worst, tol, "", name_worst)
 
 
-def _track(log):
-    return (log["time_s"], log["north_m"], log["east_m"], log["h_m"])
+def _track(log, path_north, path_east) -> Track:
+    """The log's track with its progress along the planned path."""
+    return Track.from_log(log, path_progress(log["north_m"], log["east_m"], path_north,
+                                             path_east))
 
 
 def compare_pair(ref: RunData, new: RunData, tol: Tolerances, path_north, path_east
                  ) -> PairComparison:
     """Compare one pair of runs along the planned path ``(path_north, path_east)``."""
-    rt, rn, re, rh = _track(ref.log)
-    nt, nn, ne, nh = _track(new.log)
-    rs = path_progress(rn, re, path_north, path_east)
-    ns = path_progress(nn, ne, path_north, path_east)
-    by_time = time_aligned_deviation(rt, rn, re, rh, nt, nn, ne, nh)
-    by_path = path_aligned_deviation(rt, rn, re, rh, rs, nt, nn, ne, nh, ns)
+    a, b = _track(ref.log, path_north, path_east), _track(new.log, path_north, path_east)
+    rs, ns = a.progress_m, b.progress_m
+    by_time = time_aligned_deviation(a.time_s, a.north_m, a.east_m, a.h_m,
+                                     b.time_s, b.north_m, b.east_m, b.h_m)
+    by_path = path_aligned_deviation(a, b)
     r, n = ref.record, new.record
     end_r = float(rs[-1]) if rs.size else float("nan")
     end_n = float(ns[-1]) if ns.size else float("nan")

@@ -25,7 +25,7 @@ import numpy as np  # noqa: E402
 from campaigns.compare.comparison import (Comparison, PairComparison, differing_rows,  # noqa: E402
                                           table_rows, verdict)
 from campaigns.compare.align import PATH_WINDOW_M  # noqa: E402
-from campaigns.compare.align import deviation_profile  # noqa: E402
+from campaigns.compare.align import Track, deviation_profile  # noqa: E402
 from campaigns.sil.flight_log import atomic_savefig, atomic_write_text  # noqa: E402
 
 __all__ = ["write_report", "pair_figure", "report_markdown"]
@@ -34,9 +34,8 @@ __all__ = ["write_report", "pair_figure", "report_markdown"]
 def _profiles(pair: PairComparison):
     """Per-sample horizontal deviation of REF's samples: by path and by time."""
     r, n = pair.ref.log, pair.new.log
-    by_path, _ = deviation_profile(pair.ref_progress_m, r["north_m"], r["east_m"], r["h_m"],
-                          pair.new_progress_m, n["north_m"], n["east_m"], n["h_m"],
-                          PATH_WINDOW_M)
+    by_path, _ = deviation_profile(Track.from_log(r, pair.ref_progress_m),
+                                   Track.from_log(n, pair.new_progress_m), PATH_WINDOW_M)
     t = r["time_s"]
     if len(n):
         inside = (t >= n["time_s"][0]) & (t <= n["time_s"][-1])

@@ -21,7 +21,7 @@ import pytest
 
 from campaigns.compare.cli import main
 from campaigns.compare.comparison import compare_paths
-from campaigns.compare.align import (deviation_profile, path_aligned_deviation,
+from campaigns.compare.align import (Track, deviation_profile, path_aligned_deviation,
                                      path_progress, time_aligned_deviation)
 from campaigns.compare.tolerances import DEFAULT_TOLERANCES_PATH, Tolerances, load_tolerances
 from campaigns.config import SettingsError
@@ -195,7 +195,7 @@ def test_parallel_offset_is_the_offset_under_both_alignments():
     assert by_time.horizontal_max_m == pytest.approx(4.0, abs=1e-12)
     assert by_time.horizontal_rms_m == pytest.approx(4.0, abs=1e-12)
     assert by_time.vertical_max_m == pytest.approx(0.5, abs=1e-12)
-    by_path = path_aligned_deviation(t, n, e, h, s, t, n, e + 4.0, h - 0.5, s)
+    by_path = path_aligned_deviation(Track(t, n, e, h, s), Track(t, n, e + 4.0, h - 0.5, s))
     assert by_path.horizontal_max_m == pytest.approx(4.0, abs=1e-9)
     assert by_path.vertical_max_m == pytest.approx(0.5, abs=1e-9)
     assert by_path.matched >= 2 * t.size - 4  # only the clamped end samples are left out
@@ -211,7 +211,8 @@ def test_time_shift_is_v_dt_by_time_and_nothing_by_path():
     assert by_time.horizontal_max_m == pytest.approx(SPEED_MPS * dt, rel=1e-12)
     s_ref = path_progress(n_ref, zeros, [0.0, 1000.0], [0.0, 0.0])
     s_new = path_progress(n_new, zeros, [0.0, 1000.0], [0.0, 0.0])
-    by_path = path_aligned_deviation(t, n_ref, zeros, h, s_ref, t, n_new, zeros, h, s_new)
+    by_path = path_aligned_deviation(Track(t, n_ref, zeros, h, s_ref),
+                                     Track(t, n_new, zeros, h, s_new))
     assert by_path.horizontal_max_m == pytest.approx(0.0, abs=1e-9)
     # REF's first 1.25 s lie before NEW's start, NEW's last 1.25 s after REF's end:
     # not matched, not a deviation
@@ -222,7 +223,7 @@ def test_profile_is_nan_where_the_other_track_has_no_sample_in_the_window():
     s_a = np.array([0.0, 100.0, 400.0])
     s_b = np.array([90.0, 100.0, 110.0])
     z = np.zeros(3)
-    horizontal, _ = deviation_profile(s_a, s_a, z, z, s_b, s_b, z, z, 50.0)
+    horizontal, _ = deviation_profile(Track(z, s_a, z, z, s_a), Track(z, s_b, z, z, s_b), 50.0)
     assert np.isnan(horizontal[0]) and horizontal[1] == 0.0 and np.isnan(horizontal[2])
 
 
