@@ -217,6 +217,106 @@ def _cause(name: str, entry: dict, epsilon: float, records: list) -> str:
     return "; ".join(parts)
 
 
+@dataclass(frozen=True)
+class _Pooled:
+    """The samples of a campaign's completed runs, pooled in run order: the logs and
+    records, every sample's guidance phase and, per loop, what served its step (``kinds``
+    empty when the logs lack the kind columns)."""
+
+    logs: list
+    records: list
+    phases: np.ndarray
+    kinds: dict
+
+    @classmethod
+    def of(cls, runs: CampaignRuns) -> _Pooled:
+        logs = runs.logs
+        with_kinds = all(set(_KIND_COLUMN.values()) <= set(log.columns) for log in logs)
+        kinds = ({loop: np.concatenate([log[column] for log in logs]).astype(int)
+                  for loop, column in _KIND_COLUMN.items()} if with_kinds else {})
+        return cls(logs, runs.records,
+                   np.concatenate([log["phase"] for log in logs]).astype(int), kinds)
+
+
+def _checked_epsilon(confidence: float, epsilon: float | None, design: SMPCSettings
+                     ) -> float:
+    """``epsilon`` (the design's if None), after checking it and ``confidence``."""
+    if not (0.0 < confidence < 1.0):
+        raise GuaranteeInputError(f"confidence: expected a number in (0, 1), got {confidence}")
+    eps = design.epsilon if epsilon is None else float(epsilon)
+    if not (0.0 < eps < 1.0):
+        raise GuaranteeInputError(f"epsilon: expected a number in (0, 1), got {eps}")
+    return eps
+
+
+def _state_entry(name: str, bound: float, pooled: _Pooled, confidence: float, eps: float
+                 ) -> tuple[dict, np.ndarray]:
+    """One state's entry of :func:`check_guarantee` and its share outside in each run."""
+    logs, records = pooled.logs, pooled.records
+    R = len(logs)
+    outside_runs = [np.abs(log[name]) > bound for log in logs]
+    outside = np.concatenate(outside_runs)
+    n, k = outside.size, int(np.count_nonzero(outside))
+    entry = {"bound": bound, **_share_and_bound(k, n, confidence)}
+    run_k = np.array([int(np.count_nonzero(o)) for o in outside_runs])
+    run_shares = run_k / np.array([o.size for o in outside_runs])
+    r = int(np.count_nonzero(run_k))
+    worst = int(np.argmax(run_shares))
+    episodes = sum(_episodes(o) for o in outside_runs)
+    entry.update(
+        runs=R, runs_with_violation=r, run_share_with_violation=r / R,
+        run_upper_bound=clopper_pearson_upper(r, R, confidence),
+        worst_run=int(records[worst]["index"]), worst_run_share=float(run_shares[worst]),
+        worst_run_violations=int(run_k[worst]), episodes=episodes,
+        mean_episode_s=(k / episodes * LOG_DT_S) if episodes else None)
+    phases = pooled.phases
+    entry["by_phase"] = {
+        p.label: _share_and_bound(int(np.count_nonzero(outside[phases == p])),
+                                  int(np.count_nonzero(phases == p)), confidence)
+        for p in Phase}
+    entry["by_kind"] = {}
+    if pooled.kinds:
+        kinds = pooled.kinds["longitudinal" if name in LONG_DEVIATIONS else "lateral"]
+        entry["by_kind"] = {
+            kind: _share_and_bound(int(np.count_nonzero(outside[kinds == code])),
+                                   int(np.count_nonzero(kinds == code)), confidence)
+            for kind, code in KIND_CODES.items()}
+    entry["verdict"] = verdict(entry["violation_share"], entry["upper_bound"],
+                               entry["run_upper_bound"], eps)
+    entry["note"] = (_cause(name, entry, eps, records) if entry["upper_bound"] > eps
+                     else None)
+    return entry, run_shares
+
+
+def _notes(runs: CampaignRuns, states: dict, samples: int, confidence: float, eps: float
+           ) -> list:
+    """The check's general notes: the samples' correlation, what the run-unit bound can
+    show with this many runs, the theory's premise, states over epsilon, failed runs."""
+    R = len(runs.logs)
+    zero_runs = clopper_pearson_upper(0, R, confidence)
+    runs_needed = math.ceil(math.log(1.0 - confidence) / math.log(1.0 - eps))
+    notes = [
+        f"Successive 0.1 s samples of one run are correlated: a deviation outside the box "
+        f"lasts several samples (episodes, mean_episode_s), so the pooled bound, which "
+        f"treats the {samples} samples as independent, is optimistic.",
+        f"With runs as the unit (any sample outside in a run; runs are independent) the "
+        f"bound needs no independence between samples; with {R} runs it is at least "
+        f"{zero_runs:.3f} even with no run outside, so it can show epsilon = {eps:g} only "
+        f"from {runs_needed} runs at confidence {confidence:g}.",
+        "The theory's premise is q drawn i.i.d. at every step on the linear model; a flight "
+        "holds mass, speed and inertia fixed for the whole run (python "
+        "scripts/validate_smpc.py checks both premises on the linear models).",
+    ]
+    exceeding = [name for name, e in states.items() if e["upper_bound"] > eps]
+    if exceeding:
+        notes.append(f"The pooled upper bound exceeds epsilon = {eps:g} for "
+                     f"{', '.join(exceeding)}: see each state's note.")
+    if runs.failed:
+        notes.append(f"{len(runs.failed)} run(s) not completed and not counted: "
+                     f"{', '.join(str(i) for i in runs.failed)}.")
+    return notes
+
+
 def check_guarantee(runs: CampaignRuns, confidence: float = DEFAULT_CONFIDENCE,
                     epsilon: float | None = None) -> dict:
     """The guarantee check of a campaign (module docstring) as a JSON-able dict.
@@ -242,80 +342,22 @@ def check_guarantee(runs: CampaignRuns, confidence: float = DEFAULT_CONFIDENCE,
         ``by_phase``, ``by_kind`` (empty when the logs lack the kind columns), ``verdict``
         and ``note`` (null unless the pooled bound exceeds epsilon).
     """
-    if not (0.0 < confidence < 1.0):
-        raise GuaranteeInputError(f"confidence: expected a number in (0, 1), got {confidence}")
     design = SMPCSettings()
-    eps = design.epsilon if epsilon is None else float(epsilon)
-    if not (0.0 < eps < 1.0):
-        raise GuaranteeInputError(f"epsilon: expected a number in (0, 1), got {eps}")
-    logs, records = runs.logs, runs.records
-    R = len(logs)
-    with_kinds = all(set(_KIND_COLUMN.values()) <= set(log.columns) for log in logs)
-    phases = np.concatenate([log["phase"] for log in logs]).astype(int)
+    eps = _checked_epsilon(confidence, epsilon, design)
+    pooled = _Pooled.of(runs)
     states = {}
     per_run = [{"index": int(rec["index"]), "samples": len(log), "shares": {}}
-               for rec, log in zip(records, logs)]
+               for rec, log in zip(pooled.records, pooled.logs)]
     for name, bound in DEVIATION_BOUNDS.items():
-        outside_runs = [np.abs(log[name]) > bound for log in logs]
-        outside = np.concatenate(outside_runs)
-        n, k = outside.size, int(np.count_nonzero(outside))
-        entry = {"bound": bound, **_share_and_bound(k, n, confidence)}
-        run_k = np.array([int(np.count_nonzero(o)) for o in outside_runs])
-        run_shares = run_k / np.array([o.size for o in outside_runs])
-        r = int(np.count_nonzero(run_k))
-        worst = int(np.argmax(run_shares))
-        episodes = sum(_episodes(o) for o in outside_runs)
-        entry.update(
-            runs=R, runs_with_violation=r, run_share_with_violation=r / R,
-            run_upper_bound=clopper_pearson_upper(r, R, confidence),
-            worst_run=int(records[worst]["index"]), worst_run_share=float(run_shares[worst]),
-            worst_run_violations=int(run_k[worst]), episodes=episodes,
-            mean_episode_s=(k / episodes * LOG_DT_S) if episodes else None)
-        entry["by_phase"] = {
-            p.label: _share_and_bound(int(np.count_nonzero(outside[phases == p])),
-                                      int(np.count_nonzero(phases == p)), confidence)
-            for p in Phase}
-        entry["by_kind"] = {}
-        if with_kinds:
-            loop = "longitudinal" if name in LONG_DEVIATIONS else "lateral"
-            kinds = np.concatenate([log[_KIND_COLUMN[loop]] for log in logs]).astype(int)
-            entry["by_kind"] = {
-                kind: _share_and_bound(int(np.count_nonzero(outside[kinds == code])),
-                                       int(np.count_nonzero(kinds == code)), confidence)
-                for kind, code in KIND_CODES.items()}
-        entry["verdict"] = verdict(entry["violation_share"], entry["upper_bound"],
-                                   entry["run_upper_bound"], eps)
-        entry["note"] = (_cause(name, entry, eps, records) if entry["upper_bound"] > eps
-                         else None)
-        states[name] = entry
+        states[name], run_shares = _state_entry(name, bound, pooled, confidence, eps)
         for one, share in zip(per_run, run_shares):
             one["shares"][name] = float(share)
-    zero_runs = clopper_pearson_upper(0, R, confidence)
-    runs_needed = math.ceil(math.log(1.0 - confidence) / math.log(1.0 - eps))
-    notes = [
-        f"Successive 0.1 s samples of one run are correlated: a deviation outside the box "
-        f"lasts several samples (episodes, mean_episode_s), so the pooled bound, which "
-        f"treats the {phases.size} samples as independent, is optimistic.",
-        f"With runs as the unit (any sample outside in a run; runs are independent) the "
-        f"bound needs no independence between samples; with {R} runs it is at least "
-        f"{zero_runs:.3f} even with no run outside, so it can show epsilon = {eps:g} only "
-        f"from {runs_needed} runs at confidence {confidence:g}.",
-        "The theory's premise is q drawn i.i.d. at every step on the linear model; a flight "
-        "holds mass, speed and inertia fixed for the whole run (python "
-        "scripts/validate_smpc.py checks both premises on the linear models).",
-    ]
-    exceeding = [name for name, e in states.items() if e["upper_bound"] > eps]
-    if exceeding:
-        notes.append(f"The pooled upper bound exceeds epsilon = {eps:g} for "
-                     f"{', '.join(exceeding)}: see each state's note.")
-    if runs.failed:
-        notes.append(f"{len(runs.failed)} run(s) not completed and not counted: "
-                     f"{', '.join(str(i) for i in runs.failed)}.")
+    samples = int(pooled.phases.size)
     return {"campaign": str(runs.folder), "scenario": runs.scenario, "epsilon": eps,
-            "delta": design.delta, "confidence": confidence, "runs": R,
-            "failed_runs": list(runs.failed), "samples": int(phases.size),
+            "delta": design.delta, "confidence": confidence, "runs": len(pooled.logs),
+            "failed_runs": list(runs.failed), "samples": samples,
             "sample_period_s": LOG_DT_S, "states": states, "per_run": per_run,
-            "notes": notes}
+            "notes": _notes(runs, states, samples, confidence, eps)}
 
 
 def write_guarantee(folder: str | Path, confidence: float = DEFAULT_CONFIDENCE) -> Path:
