@@ -20,6 +20,7 @@ from pathlib import Path
 
 
 from campaigns.cli import RaisingParser, UsageError
+from campaigns.tables import markdown_table, number, percent
 
 STATES = ("du_mps", "dalpha_rad", "dtheta_rad", "dq_radps", "dh_m", "dv_mps", "dp_radps",
           "dr_radps", "dphi_rad")
@@ -64,44 +65,52 @@ def row(folder: Path) -> dict:
     }
 
 
+#: The table's header (:func:`markdown`).
+HEADER = ("mission", "runs", "hard / soft / feedback, long. %", "hard / soft / feedback, lat. %",
+          "governed long. / lat. %", "worst state outside box, pooled / worst run %",
+          "u / h / phi vs guidance refs, pooled % (worst run)", "h error RMS, worst run",
+          "CTE RMS mean",
+          "extra turns (in turns + straight wander; a track-holder's wander), median",
+          "battery used", "mission time", "step median / p99 ms", "real-time factor")
+
+
 def _pct(x) -> str:
-    return "-" if x is None else f"{100 * x:.1f}"
+    return percent(x, ".1f", missing="-")
+
+
+def _f(x, fmt: str) -> str:
+    return number(x, fmt, missing="-")
+
+
+def _cells(r: dict) -> list[str]:
+    """The row of one campaign (:data:`HEADER`)."""
+    sh = r["loop_step_shares"] or {}
+
+    def kinds(loop):
+        s = sh.get(loop) or {}
+        return " / ".join(_pct(s.get(k)) for k in ("hard", "soft", "feedback"))
+    gov = r["governed_share"] or {}
+    pooled, worst = r["violation_pooled"], r["violation_worst_run"]
+    name = max(STATES, key=lambda k: worst[k] or 0.0)
+    ref, refw = r["reference_violation_pooled"] or {}, r["reference_violation_worst_run"] or {}
+    refs = " / ".join(f"{_pct(ref.get(k))} ({_pct(refw.get(k))})" for k in ("u", "h", "phi"))
+    return [
+        f"{r['scenario']}", f"{r['completed']}/{r['runs']}", kinds('longitudinal'),
+        kinds('lateral'),
+        f"{_pct(gov.get('longitudinal'))} / {_pct(gov.get('lateral'))}",
+        f"{name} {_pct(pooled[name])} / {_pct(worst[name])}", refs,
+        f"{_f(r['altitude_error_rms_worst_m'], '.2f')} m", f"{_f(r['cte_rms_mean_m'], '.2f')} m",
+        f"{_f(r['extra_heading_turns_median'], '.2f')} "
+        f"({_f(r.get('extra_in_turns_median'), '.2f')} + "
+        f"{_f(r.get('straight_wander_median'), '.2f')}; "
+        f"{_f(r.get('track_hold_wander_median'), '.2f')})",
+        f"{_f(r['battery_used_mean_pct'], '.1f')} %", f"{_f(r['mission_time_mean_s'], '.0f')} s",
+        f"{_f(r['step_median_ms'], '.2f')} / {_f(r['step_p99_ms'], '.2f')}",
+        _f(r['real_time_factor_median'], '.0f')]
 
 
 def markdown(rows: list[dict]) -> str:
-    head = ("| mission | runs | hard / soft / feedback, long. % | hard / soft / feedback, lat. % "
-            "| governed long. / lat. % | worst state outside box, pooled / worst run % "
-            "| u / h / phi vs guidance refs, pooled % (worst run) | h error RMS, worst run "
-            "| CTE RMS mean | extra turns (in turns + straight wander; a track-holder's wander), median | battery used | mission time "
-            "| step median / p99 ms | real-time factor |")
-    lines = [head, "|" + "---|" * 14]
-    for r in rows:
-        sh = r["loop_step_shares"] or {}
-
-        def kinds(loop):
-            s = sh.get(loop) or {}
-            return " / ".join(_pct(s.get(k)) for k in ("hard", "soft", "feedback"))
-        gov = r["governed_share"] or {}
-        pooled, worst = r["violation_pooled"], r["violation_worst_run"]
-        name = max(STATES, key=lambda k: worst[k] or 0.0)
-        ref, refw = r["reference_violation_pooled"] or {}, r["reference_violation_worst_run"] or {}
-        refs = " / ".join(f"{_pct(ref.get(k))} ({_pct(refw.get(k))})" for k in ("u", "h", "phi"))
-
-        def f(x, fmt):
-            return "-" if x is None else format(x, fmt)
-        lines.append(
-            f"| {r['scenario']} | {r['completed']}/{r['runs']} | {kinds('longitudinal')} "
-            f"| {kinds('lateral')} | {_pct(gov.get('longitudinal'))} / {_pct(gov.get('lateral'))} "
-            f"| {name} {_pct(pooled[name])} / {_pct(worst[name])} | {refs} "
-            f"| {f(r['altitude_error_rms_worst_m'], '.2f')} m | {f(r['cte_rms_mean_m'], '.2f')} m "
-            f"| {f(r['extra_heading_turns_median'], '.2f')} "
-            f"({f(r.get('extra_in_turns_median'), '.2f')} + "
-            f"{f(r.get('straight_wander_median'), '.2f')}; "
-            f"{f(r.get('track_hold_wander_median'), '.2f')}) "
-            f"| {f(r['battery_used_mean_pct'], '.1f')} % | {f(r['mission_time_mean_s'], '.0f')} s "
-            f"| {f(r['step_median_ms'], '.2f')} / {f(r['step_p99_ms'], '.2f')} "
-            f"| {f(r['real_time_factor_median'], '.0f')} |")
-    return "\n".join(lines)
+    return markdown_table(HEADER, (_cells(r) for r in rows))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -21,12 +21,16 @@ from pathlib import Path
 
 
 from campaigns.cli import RaisingParser, UsageError
+from campaigns.tables import markdown_header, markdown_row, percent
 
 PROG = "guarantee_table"
+#: The header of the split of the states seen outside the box.
+SPLIT_HEADER = ("campaign", "state", "share", "in turns", "on straights", "hard QP", "soft QP",
+                "feedback", "worst run (share)", "episodes, mean length")
 
 
 def _pct(x) -> str:
-    return "n/a" if x is None else f"{100 * x:.3f}"
+    return percent(x, ".3f")
 
 
 def load(folder: Path) -> dict:
@@ -49,33 +53,33 @@ def load(folder: Path) -> dict:
 def campaign_tables(results: list[dict]) -> str:
     """States as rows, campaigns as columns; then the splits of the states seen outside."""
     names = list(results[0]["states"])
-    head = ["state (box); share % / pooled bound % / runs outside / verdict"] + [f"{r.get('scenario') or r['campaign']}, {r['runs']} runs, "
-                                f"{r['samples']} samples" for r in results]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    head = ["state (box); share % / pooled bound % / runs outside / verdict"] + [
+        f"{r.get('scenario') or r['campaign']}, {r['runs']} runs, {r['samples']} samples"
+        for r in results]
+    lines = markdown_header(head)
     for name in names:
         cells = [f"{name} (±{results[0]['states'][name]['bound']:g})"]
         for r in results:
             e = r["states"][name]
             cells.append(f"{_pct(e['violation_share'])} / {_pct(e['upper_bound'])} / "
                          f"{e['runs_with_violation']} of {e['runs']} / {e['verdict']}")
-        lines.append("| " + " | ".join(cells) + " |")
-    lines.append("| run-unit bound, no run outside | " + " | ".join(
-        _pct(min(e["run_upper_bound"] for e in r["states"].values())) for r in results) + " |")
-    split = ["", "| campaign | state | share | in turns | on straights | hard QP | soft QP | "
-             "feedback | worst run (share) | episodes, mean length |", "|" + "---|" * 10]
+        lines.append(markdown_row(cells))
+    lines.append(markdown_row(["run-unit bound, no run outside"] + [
+        _pct(min(e["run_upper_bound"] for e in r["states"].values())) for r in results]))
+    split = ["", *markdown_header(SPLIT_HEADER)]
     for r in results:
         for name, e in r["states"].items():
             if not e["violations"]:
                 continue
             kinds = e["by_kind"] or {}
-            split.append(
-                f"| {r.get('scenario') or r['campaign']} | {name} | {_pct(e['violation_share'])} "
-                f"| {_pct(e['by_phase']['turn']['violation_share'])} "
-                f"| {_pct(e['by_phase']['straight']['violation_share'])} "
-                + " ".join(f"| {_pct((kinds.get(k) or {}).get('violation_share'))}"
-                           for k in ("hard", "soft", "feedback"))
-                + f" | {e['worst_run']} ({_pct(e['worst_run_share'])}) "
-                f"| {e['episodes']}, {e['mean_episode_s']:.2f} s |")
+            split.append(markdown_row([
+                r.get('scenario') or r['campaign'], name, _pct(e['violation_share']),
+                _pct(e['by_phase']['turn']['violation_share']),
+                _pct(e['by_phase']['straight']['violation_share']),
+                *(_pct((kinds.get(k) or {}).get('violation_share'))
+                  for k in ("hard", "soft", "feedback")),
+                f"{e['worst_run']} ({_pct(e['worst_run_share'])})",
+                f"{e['episodes']}, {e['mean_episode_s']:.2f} s"]))
     return "\n".join(lines + (split if len(split) > 3 else []))
 
 
@@ -84,7 +88,7 @@ def linear_table(result: dict) -> str:
     and bound, the largest |dx| / box; then the infeasible shares."""
     head = ["state", "iid closed loop", "iid prediction", "fixed closed loop",
             "fixed prediction", "largest \\|dx\\| / box (iid, fixed)"]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines = markdown_header(head)
     for name in result["iid"]["states"]:
         cells = [name]
         for premise in ("iid", "fixed"):
@@ -93,7 +97,7 @@ def linear_table(result: dict) -> str:
                 cells.append(f"{_pct(e['violation_share'])} / {_pct(e['upper_bound'])}")
         cells.append(f"{result['iid']['states'][name]['max_abs_over_bound']:.3f}, "
                      f"{result['fixed']['states'][name]['max_abs_over_bound']:.3f}")
-        lines.append("| " + " | ".join(cells) + " |")
+        lines.append(markdown_row(cells))
     for name in result["iid"]["prediction"]["inputs"]:
         cells = [f"{name} (input)", ""]
         for premise in ("iid", "fixed"):
@@ -102,13 +106,14 @@ def linear_table(result: dict) -> str:
             if premise == "iid":
                 cells.append("")
         cells.append("")
-        lines.append("| " + " | ".join(cells) + " |")
+        lines.append(markdown_row(cells))
     for premise in ("iid", "fixed"):
         inf = result[premise]["infeasible"]
-        lines.append(f"| hard QP not solved, {premise} | " + "; ".join(
+        lines.append(markdown_row([f"hard QP not solved, {premise}", "; ".join(
             f"{loop} {v['infeasible']} of {v['steps']} steps ({_pct(v['infeasible_share'])} %, "
             f"bound {_pct(v['upper_bound'])} %), in {v['runs_with_infeasible']} of "
-            f"{result[premise]['runs']} runs" for loop, v in inf.items()) + " | | | | |")
+            f"{result[premise]['runs']} runs" for loop, v in inf.items())])
+                     + " |" * 4)  # the other four columns empty
     return "\n".join(lines)
 
 

@@ -18,6 +18,7 @@ from pathlib import Path
 
 
 from campaigns.cli import RaisingParser, UsageError
+from campaigns.tables import markdown_header, markdown_row
 
 PROG = "guidance_table"
 
@@ -45,30 +46,19 @@ def load(folder: Path) -> tuple[str, list[dict]]:
     return name, rows
 
 
-def _fmt(value, spec: str, scale: float = 1.0) -> str:
-    return "n/a" if value is None else format(value * scale, spec)
-
-
 def tables(missions: list[tuple[str, list[dict]]]) -> str:
     """The rows of every mission, then the lowest law per metric (module docstring)."""
-    from campaigns.experiments.guidance_comparison import BEST_METRICS, best_by_metric
+    from campaigns.experiments.guidance_comparison import (BEST_METRICS, ROW_HEADER,
+                                                           best_by_metric, row_cells)
 
-    lines = ["| mission | law | wind [m/s] | runs completed | CTE RMS on straights [m] "
-             "| CTE max [m] | overshoot [m] | mission time [s] | battery used [%] "
-             "| fallback share [%] |", "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = markdown_header(("mission", *ROW_HEADER))
     for name, rows in missions:
-        for r in rows:
-            lines.append(
-                f"| {name} | {r['law']} | {r['wind_mps']:g} | {r['completed']}/{r['runs']} "
-                f"| {_fmt(r['cte_rms_m'], '.2f')} | {_fmt(r['cte_max_m'], '.1f')} "
-                f"| {_fmt(r['overshoot_m'], '.1f')} | {_fmt(r['mission_time_s'], '.0f')} "
-                f"| {_fmt(r['battery_used_pct'], '.1f')} "
-                f"| {_fmt(r['fallback_share'], '.2f', 100.0)} |")
+        lines += [markdown_row([name, *row_cells(r)]) for r in rows]
     head = ["lowest law (runner-up / lowest)"]
     for name, rows in missions:
         winds = "/".join(f"{w:g}" for w in dict.fromkeys(r["wind_mps"] for r in rows))
         head.append(f"{name}, {winds} m/s")
-    lines += ["", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["", *markdown_header(head)]
     best = [best_by_metric(rows) for _, rows in missions]
     for key, label, unit, _ in BEST_METRICS:
         cells = [f"{label} [{unit}]"]
@@ -81,7 +71,7 @@ def tables(missions: list[tuple[str, list[dict]]]) -> str:
                     ratio = "" if b["ratio"] is None else f" x{b['ratio']:.2f}"
                     parts.append(f"{b['best']}{ratio}")
             cells.append(", ".join(parts) if parts else "n/a")
-        lines.append("| " + " | ".join(cells) + " |")
+        lines.append(markdown_row(cells))
     return "\n".join(lines) + "\n"
 
 

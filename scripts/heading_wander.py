@@ -16,50 +16,49 @@ everything. Bad input exits 2 with one line.
 from __future__ import annotations
 
 import json
-import math
 import sys
 from pathlib import Path
 
 from campaigns.cli import RaisingParser, UsageError
+from campaigns.tables import markdown_header, markdown_row, number, percent
 
 PROG = "heading_wander"
 
 
-def _f(x, spec: str, unit: str = "") -> str:
-    return ("n/a" if x is None or (isinstance(x, float) and math.isnan(x))
-            else format(x, spec) + unit)
+HEADER = ("campaign", "run", "speed factor", "straight s", "heading wander, turns",
+          "reference's", "ground course's", "heading's above cutoff", "yaw-rate peak Hz",
+          "extra turns at 1 / 2 / 3 s means", "corr. (wander rate, 1 / speed)")
+
+
+def _f(x, spec: str) -> str:
+    return number(x, spec, nan_missing=True)
 
 
 def _pct(x) -> str:
-    return _f(None if x is None or math.isnan(x) else 100 * x, ".0f", " %")
+    return percent(x, ".0f", unit=" %", nan_missing=True)
 
 
 def table(results: list, per_run: bool) -> str:
-    head = ("| campaign | run | speed factor | straight s | heading wander, turns "
-            "| reference's | ground course's | heading's above cutoff | yaw-rate peak Hz "
-            "| extra turns at 1 / 2 / 3 s means | corr. (wander rate, 1 / speed) |")
-    lines = [head, "|" + "---|" * 11]
+    lines = markdown_header(HEADER)
     for result in results:
         name = result.scenario or "?"
         m = result.median
-        lines.append(
-            f"| {name} | median of {len(result.runs)} | {_f(m['speed_scale'], '.2f')} "
-            f"| {_f(m['straight_s'], '.0f')} | {_f(m['heading_turns'], '.2f')} "
-            f"| {_f(m['reference_turns'], '.2f')} | {_f(m['course_turns'], '.2f')} "
-            f"| {_pct(m['above_cutoff_share'])} "
-            f"| {_f(m['lateral_peak_hz'], '.2f')} "
-            f"| {' / '.join(_f(m[f'extra_turns_{t}s_means'], '.2f') for t in (1, 2, 3))} "
-            f"| {_f(result.wander_rate_vs_inverse_speed_correlation, '.2f')} |")
+        lines.append(markdown_row([
+            name, f"median of {len(result.runs)}", _f(m['speed_scale'], '.2f'),
+            _f(m['straight_s'], '.0f'), _f(m['heading_turns'], '.2f'),
+            _f(m['reference_turns'], '.2f'), _f(m['course_turns'], '.2f'),
+            _pct(m['above_cutoff_share']), _f(m['lateral_peak_hz'], '.2f'),
+            " / ".join(_f(m[f'extra_turns_{t}s_means'], '.2f') for t in (1, 2, 3)),
+            _f(result.wander_rate_vs_inverse_speed_correlation, '.2f')]))
         if per_run:
             for r in result.runs:
-                lines.append(
-                    f"| {name} | {r.index} | {r.speed_scale:.2f} | {r.straight_s:.0f} "
-                    f"| {_f(r.heading_turns, '.2f')} | {_f(r.reference_turns, '.2f')} "
-                    f"| {_f(r.course_turns, '.2f')} "
-                    f"| {_pct(r.above_cutoff_share)} "
-                    f"| {_f(r.lateral_peak_hz, '.2f')} "
-                    f"| {' / '.join(_f(r.extra_turns_by_mean_s[str(t)], '.2f') for t in (1, 2, 3))} "
-                    f"| |")
+                lines.append(markdown_row([
+                    name, str(r.index), f"{r.speed_scale:.2f}", f"{r.straight_s:.0f}",
+                    _f(r.heading_turns, '.2f'), _f(r.reference_turns, '.2f'),
+                    _f(r.course_turns, '.2f'), _pct(r.above_cutoff_share),
+                    _f(r.lateral_peak_hz, '.2f'),
+                    " / ".join(_f(r.extra_turns_by_mean_s[str(t)], '.2f') for t in (1, 2, 3))])
+                    + " |")  # no correlation of its own: an empty last cell
     return "\n".join(lines)
 
 

@@ -21,6 +21,7 @@ import sys
 from pathlib import Path
 
 from campaigns.cli import RaisingParser, UsageError
+from campaigns.tables import percent
 
 __all__ = ["main", "build_parser", "format_linear_check"]
 
@@ -52,7 +53,7 @@ def build_parser() -> RaisingParser:
 
 
 def _pct(x: float) -> str:
-    return f"{100 * x:.2f}"
+    return percent(x, ".2f")
 
 
 def format_linear_check(result: dict) -> str:

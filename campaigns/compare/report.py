@@ -27,6 +27,7 @@ from campaigns.compare.comparison import (Comparison, PairComparison, differing_
 from campaigns.compare.align import PATH_WINDOW_M  # noqa: E402
 from campaigns.compare.align import Track, deviation_profile  # noqa: E402
 from campaigns.sil.flight_log import atomic_savefig, atomic_write_text  # noqa: E402
+from campaigns.tables import markdown_header, markdown_row  # noqa: E402
 
 __all__ = ["write_report", "pair_figure", "report_markdown"]
 
@@ -104,21 +105,21 @@ def report_markdown(comparison: Comparison, figures: dict[int, str]) -> str:
              f"- planned path: `{comparison.path_source}`"]
     lines += [f"- note: {note}" for note in comparison.notes]
     lines += ["", f"**{verdict(comparison)}**", "", "## Tolerances", "",
-              "| metric | tolerance |", "|---|---|"]
+              *markdown_header(("metric", "tolerance"))]
     for f in dataclasses.fields(comparison.tolerances):
-        lines.append(f"| {f.name} | {getattr(comparison.tolerances, f.name):g} |")
+        lines.append(markdown_row([f.name, f"{getattr(comparison.tolerances, f.name):g}"]))
     rows = table_rows(comparison)
     header = rows[0][2:]
     for pair in comparison.pairs:
         lines += ["", f"## Run {pair.index} (seed {pair.seed}): "
                   + ("within tolerance" if pair.passed else "**out of tolerance**"), "",
-                  "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+                  *markdown_header(header)]
         for row in rows[1:]:
             if row[0] == str(pair.index):
                 cells = row[2:]
                 if cells[5] == "FAIL":
                     cells = [f"**{c}**" if c else c for c in cells]
-                lines.append("| " + " | ".join(cells) + " |")
+                lines.append(markdown_row(cells))
         if not pair.passed and differing_rows(pair):
             lines += ["", "```", *differing_rows(pair), "```"]
         if pair.index in figures:

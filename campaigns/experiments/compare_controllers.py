@@ -29,6 +29,7 @@ from campaigns.sil.loop_steps import KINDS, LOOPS, pooled, shares
 from campaigns.metrics import DEVIATION_BOUNDS
 from campaigns.montecarlo import RunSpec, draw_run, run_seed
 from campaigns.scenarios import ScenarioError, resolve_scenario
+from campaigns.tables import markdown_header, markdown_row, number, percent
 from campaigns.settings import CONTROLLERS, CampaignSettings, SettingsError
 
 __all__ = ["compare", "comparison_table", "main"]
@@ -87,10 +88,6 @@ def compare(base: CampaignSettings, out_dir: str | Path, *, wind_mps: float = 1.
     return result
 
 
-def _fmt(value, spec: str) -> str:
-    return "n/a" if value is None else format(value, spec)
-
-
 def comparison_table(result: dict) -> str:
     """The comparison as a markdown table, one column per controller."""
     rows = result["controllers"]
@@ -98,18 +95,17 @@ def comparison_table(result: dict) -> str:
     lines = [f"# {result['scenario']}: SMPC vs LQMPC "
              f"(nominal aircraft, wind {result['wind_mps']:g} m/s toward "
              f"{result['wind_to_deg']:g} deg, turbulence on)", "",
-             "| quantity | " + " | ".join(
-                 f"{n.upper()} at {rows[n]['controller_dt_s']:g} s" for n in names) + " |",
-             "|---|" + "---|" * len(names)]
+             *markdown_header(["quantity"] + [
+                 f"{n.upper()} at {rows[n]['controller_dt_s']:g} s" for n in names])]
 
     def line(label, key, spec, scale=1.0):
         values = [rows[n].get(key) for n in names]
-        lines.append(f"| {label} | " + " | ".join(
-            _fmt(v * scale if isinstance(v, float) else v, spec) for v in values) + " |")
+        lines.append(markdown_row([label] + [
+            number(v * scale if isinstance(v, float) else v, spec) for v in values]))
 
-    lines.append("| status | " + " | ".join(
+    lines.append(markdown_row(["status"] + [
         rows[n]["status"] + (f": {rows[n]['reason']}" if rows[n].get("reason") else "")
-        for n in names) + " |")
+        for n in names]))
     line("simulated time [s]", "sim_time_s", ".1f")
     line("wall time [s]", "wall_time_s", ".1f")
     line("wall / simulated time [%]", "wall_per_sim", ".2f", 100.0)
@@ -119,10 +115,9 @@ def comparison_table(result: dict) -> str:
     line("fallbacks", "fallbacks", "d")
     run_shares = {n: shares(pooled([rows[n].get("loop_steps")])) for n in names}
     for loop in LOOPS:
-        lines.append(f"| {loop} steps: hard QP / soft QP / feedback [%] | " + " | ".join(
-            " / ".join("n/a" if run_shares[n][loop][k] is None
-                       else f"{100 * run_shares[n][loop][k]:.1f}" for k in KINDS)
-            for n in names) + " |")
+        lines.append(markdown_row([f"{loop} steps: hard QP / soft QP / feedback [%]"] + [
+            " / ".join(percent(run_shares[n][loop][k], ".1f") for k in KINDS)
+            for n in names]))
     line("battery left [%]", "battery_left_pct", ".1f")
     line("battery used [% points]", "battery_used_pct", ".2f")
     line("CTE RMS on straights [m]", "cte_rms_m", ".2f")
@@ -131,9 +126,9 @@ def comparison_table(result: dict) -> str:
     for state, bound in DEVIATION_BOUNDS.items():
         values = [(rows[n].get("violation_fraction") or {}).get(state) for n in names]
         maxima = [(rows[n].get("violation_max") or {}).get(state) for n in names]
-        lines.append(f"| samples outside \\|{state}\\| <= {bound:g} [%] (max) | " + " | ".join(
-            "n/a" if v is None else f"{100 * v:.2f} ({m:.3g})" for v, m in zip(values, maxima))
-            + " |")
+        lines.append(markdown_row([f"samples outside \\|{state}\\| <= {bound:g} [%] (max)"] + [
+            "n/a" if v is None else f"{percent(v, '.2f')} ({m:.3g})"
+            for v, m in zip(values, maxima)]))
     return "\n".join(lines) + "\n"
 
 

@@ -41,11 +41,12 @@ from campaigns.sil.loop_steps import pooled
 from campaigns.metrics import STRAIGHT_PHASE
 from campaigns.records import COMPLETED, read_record, run_paths
 from campaigns.settings import CampaignSettings
+from campaigns.tables import markdown_header, markdown_row, number, percent
 from guidance.laws import GUIDANCE_LAWS
 
-__all__ = ["BEST_METRICS", "ROW_KEYS", "WIND_LEVELS_MPS", "best_by_metric",
+__all__ = ["BEST_METRICS", "ROW_HEADER", "ROW_KEYS", "WIND_LEVELS_MPS", "best_by_metric",
            "campaign_folder", "comparison_settings", "guidance_row", "guidance_table",
-           "run_comparison", "tracks_figure", "turn_overshoots_m", "MIN_TURN_DEG"]
+           "row_cells", "run_comparison", "tracks_figure", "turn_overshoots_m", "MIN_TURN_DEG"]
 
 #: Default wind levels, m/s (8 m/s is 60 % of the 13.5 m/s cruise airspeed).
 WIND_LEVELS_MPS: tuple[float, ...] = (1.0, 5.0, 8.0)
@@ -227,10 +228,9 @@ def write_rows(rows: list[dict], out_dir: str | Path, base: CampaignSettings) ->
     atomic_write_text(out_dir / "guidance.md", guidance_table(rows, base))
 
 
-def _fmt(value, spec: str) -> str:
-    return "n/a" if value is None else format(value, spec)
-
-
+#: The header of the table's rows (:func:`guidance_table`), one per law and wind.
+ROW_HEADER = ("law", "wind [m/s]", "runs completed", "CTE RMS on straights [m]", "CTE max [m]",
+              "overshoot [m]", "mission time [s]", "battery used [%]", "fallback share [%]")
 #: The metrics compared for the best law, all lower-is-better: (key, label, unit, scale).
 BEST_METRICS = (("cte_rms_m", "CTE RMS on straights", "m", 1.0),
                 ("cte_max_m", "CTE max on straights", "m", 1.0),
@@ -267,6 +267,14 @@ def best_by_metric(rows: list[dict]) -> list[dict]:
     return out
 
 
+def row_cells(row: dict) -> list[str]:
+    """The cells of one row (one law at one wind) under :data:`ROW_HEADER`."""
+    return [row['law'], f"{row['wind_mps']:g}", f"{row['completed']}/{row['runs']}",
+            number(row['cte_rms_m'], '.2f'), number(row['cte_max_m'], '.1f'),
+            number(row['overshoot_m'], '.1f'), number(row['mission_time_s'], '.0f'),
+            number(row['battery_used_pct'], '.1f'), percent(row["fallback_share"], '.2f')]
+
+
 def guidance_table(rows: list[dict], base: CampaignSettings) -> str:
     """The rows as a markdown table, with a line of the settings they were flown with and
     the reasons of the runs that did not complete."""
@@ -277,22 +285,13 @@ def guidance_table(rows: list[dict], base: CampaignSettings) -> str:
              f"wind fixed at each level toward {base.wind_to_deg:g} deg; Dryden W20 "
              f"{base.turbulence_w20_mps:g} m/s.",
              "",
-             "| law | wind [m/s] | runs completed | CTE RMS on straights [m] | CTE max [m] "
-             "| overshoot [m] | mission time [s] | battery used [%] | fallback share [%] |",
-             "|---|---|---|---|---|---|---|---|---|"]
-    for row in rows:
-        share = row["fallback_share"]
-        lines.append(
-            f"| {row['law']} | {row['wind_mps']:g} | {row['completed']}/{row['runs']} "
-            f"| {_fmt(row['cte_rms_m'], '.2f')} | {_fmt(row['cte_max_m'], '.1f')} "
-            f"| {_fmt(row['overshoot_m'], '.1f')} | {_fmt(row['mission_time_s'], '.0f')} "
-            f"| {_fmt(row['battery_used_pct'], '.1f')} "
-            f"| {_fmt(None if share is None else 100.0 * share, '.2f')} |")
+             *markdown_header(ROW_HEADER)]
+    lines += [markdown_row(row_cells(row)) for row in rows]
     labels = {key: (label, unit) for key, label, unit, _ in BEST_METRICS}
     best = best_by_metric(rows)
     if best:
-        lines += ["", "| lowest | wind [m/s] | law | value | next | its value | margin |",
-                  "|---|---|---|---|---|---|---|"]
+        lines += ["", *markdown_header(("lowest", "wind [m/s]", "law", "value", "next",
+                                        "its value", "margin"))]
         for b in best:
             label, unit = labels[b["metric"]]
             ratio = "" if b["ratio"] is None else f" (x{b['ratio']:.2f})"

@@ -60,6 +60,7 @@ from campaigns.sil.loop_steps import KIND_CODES
 from campaigns.metrics import DEVIATION_BOUNDS
 from campaigns.records import COMPLETED, read_record, run_paths
 from campaigns.settings import LOG_DT_S, SettingsError, load_campaign
+from campaigns.tables import percent
 from guidance.waypoints import Phase
 from smpc_autopilot.settings import SMPCSettings
 from smpc_autopilot.validation import clopper_pearson_upper
@@ -369,7 +370,7 @@ def write_guarantee(folder: str | Path, confidence: float = DEFAULT_CONFIDENCE) 
 
 
 def _pct(value) -> str:
-    return "n/a" if value is None else f"{100 * value:.2f}"
+    return percent(value, ".2f")
 
 
 def format_guarantee(result: dict) -> str:

@@ -26,6 +26,8 @@ Where it is recorded:
 
 from __future__ import annotations
 
+from campaigns.tables import percent
+
 __all__ = ["LOOPS", "KINDS", "KIND_CODES", "NO_AUTOPILOT", "kind_of", "kind_code",
            "LoopStepCounts", "empty_counts", "pooled", "shares", "describe_shares"]
 
@@ -133,7 +135,7 @@ def describe_shares(loop_shares: dict) -> str:
     97.0 %, lateral 71.3 % (soft QP 0.0 %, 25.1 %; linear feedback 3.0 %, 3.6 %)``."""
     def pct(loop, kind):
         value = (loop_shares.get(loop) or {}).get(kind)
-        return "n/a" if value is None else f"{100 * value:.1f} %"
+        return percent(value, ".1f", unit=" %")
 
     hard = ", ".join(f"{loop} {pct(loop, 'hard')}" for loop in LOOPS)
     soft = ", ".join(pct(loop, "soft") for loop in LOOPS)
