@@ -227,6 +227,7 @@ def prepare(settings: CampaignSettings):
     return design_for(settings)
 
 
+# hot path: loop_without_autopilot_over_bare (scripts/benchmark.py --only sil), kept whole
 def fly(settings: CampaignSettings, spec: RunSpec, observer=None, navigator=None,
         autopilot=None) -> Flight:
     """Fly one run; see the module docstring.
@@ -348,6 +349,7 @@ _NO_DX = (math.nan,) * 9                       # no autopilot step yet: no devia
 _NO_QP = (-1, 0, 0, -1, 0, 0, NO_AUTOPILOT, NO_AUTOPILOT, math.nan, math.nan)
 
 
+# hot path: loop_without_autopilot_over_bare (benchmark.py --only sil): flat args, no record
 def _log_row(row, s, ref, phi_ref, command, out, compute, solves, fallbacks, reached,
              wall) -> None:
     """Fill one log row (order of :data:`COLUMNS`), in one assignment of a tuple (a
