@@ -27,7 +27,15 @@ from campaigns.records import write_summary
 from campaigns.settings import CampaignSettings
 
 __all__ = ["TelemetryRequest", "RunOutcome", "execute_run", "longest_first", "run_campaign",
-           "CampaignResult"]
+           "CampaignResult", "KILL_AFTER_RUNS_ENV", "KILLED_EXIT"]
+
+#: The kill test's fault hook: with this environment variable set to ``k`` (an integer >= 1),
+#: a campaign's process ends at once after storing its ``k``-th run of the call, as a kill
+#: would end it (``os._exit``: no summary, nothing cleaned up), so that resuming can be
+#: tested at a defined point instead of racing a kill against the runs.
+KILL_AFTER_RUNS_ENV = "MH850_CAMPAIGN_KILL_AFTER_RUNS"
+#: The exit status of a process the hook ended (128 + SIGKILL, as a shell reports a kill).
+KILLED_EXIT = 137
 
 
 @dataclass(frozen=True)
@@ -176,6 +184,28 @@ def _store(out_dir: Path, outcome: RunOutcome) -> dict:
     return outcome.record.to_dict()
 
 
+def _kill_after_runs() -> int:
+    """The fault hook's ``k`` (:data:`KILL_AFTER_RUNS_ENV`); 0 when it is not set."""
+    value = os.environ.get(KILL_AFTER_RUNS_ENV, "")
+    return int(value) if value.strip() else 0
+
+
+class _Storer:
+    """Stores each run's outcome as it arrives (:func:`_store`), reports it to the progress
+    line and, with the fault hook set (:data:`KILL_AFTER_RUNS_ENV`), ends the process after
+    the hook's run."""
+
+    def __init__(self, out_dir: Path, progress: Progress):
+        self.out_dir, self.progress = out_dir, progress
+        self.kill_after, self.stored = _kill_after_runs(), 0
+
+    def __call__(self, outcome: RunOutcome) -> None:
+        self.progress.update(_store(self.out_dir, outcome))
+        self.stored += 1
+        if self.stored == self.kill_after:
+            os._exit(KILLED_EXIT)  # the fault hook: end as a kill would
+
+
 def default_workers() -> int:
     """All cores this process may use."""
     try:
@@ -234,6 +264,7 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
 
         design = sil.prepare(settings)  # computed once here, shipped to every worker
     progress = Progress(settings.runs, skipped=len(done), stream=progress_stream)
+    store = _Storer(out_dir, progress)
     try:
         if dask_client is not None:
             from distributed import as_completed as dask_as_completed
@@ -245,11 +276,10 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
                                       [telemetry] * len(todo), [shipped] * len(todo),
                                       [autopilot_for] * len(todo), pure=False)
             for future in dask_as_completed(futures):
-                progress.update(_store(out_dir, future.result()))
+                store(future.result())
         elif (workers or default_workers()) == 1 or len(todo) <= 1:
             for spec in todo:
-                progress.update(_store(out_dir, execute_run(
-                    settings, spec, telemetry, autopilot_for=autopilot_for)))
+                store(execute_run(settings, spec, telemetry, autopilot_for=autopilot_for))
         else:
             n = min(workers or default_workers(), len(todo))
             todo = longest_first(todo)
@@ -266,7 +296,7 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
                     except Exception as exc:  # noqa: BLE001 - the worker process died
                         outcome = RunOutcome(RunRecord(spec, FAILED, f"worker died: {exc!r}",
                                                        extra={"loop_steps": None}), None)
-                    progress.update(_store(out_dir, outcome))
+                    store(outcome)
     finally:
         progress.close()
     summary = write_summary(out_dir, settings)

@@ -7,7 +7,6 @@ flies about 45 s of simulated time.
 
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -214,21 +213,26 @@ def test_failing_run_is_recorded_and_others_complete(short_mission, tmp_path):
 
 
 def test_resume_after_kill(short_mission, tmp_path):
+    """A campaign ended as a kill ends it (the runner's fault hook, right after its first run
+    is stored) resumes where it stopped: the stored run is not flown again, a half-written
+    file the kill left is removed, every run completes."""
+    from campaigns.runner import KILL_AFTER_RUNS_ENV, KILLED_EXIT
+
     out = tmp_path / "killed"
     cmd = [sys.executable, "-m", "campaigns.run", *_argv(short_mission, out, "--workers", "1",
                                                           "--no-plots")]
     env = dict(os.environ, PYTHONPATH=str(REPO))
-    proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, start_new_session=True)
+    env.pop(KILL_AFTER_RUNS_ENV, None)
+    killed = subprocess.run(cmd, cwd=REPO, env={**env, KILL_AFTER_RUNS_ENV: "1"},
+                            capture_output=True, text=True, timeout=600)
+    assert killed.returncode == KILLED_EXIT, killed.stderr[-2000:]
     first = out / "runs" / "run_000.json"
-    deadline = time.monotonic() + 240
-    while not first.exists() and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.02)
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
-    assert first.exists(), proc.stderr.read().decode()[-2000:]
+    assert first.exists(), killed.stderr[-2000:]
     done_before = {p.name for p in (out / "runs").glob("run_*.json")}
-    assert len(done_before) < RUNS, "the campaign finished before it could be killed"
+    assert done_before == {"run_000.json"} and len(done_before) < RUNS
+    assert not (out / "summary.json").exists()  # ended before the summary, as a kill
+    half = out / "runs" / ".run_001.csv.99999.tmp"  # what a kill inside a write leaves
+    half.write_text("time_s,north_m\n0.0,")
     stamp = first.stat().st_mtime_ns
     resumed = subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True,
                              timeout=600)
