@@ -12,6 +12,8 @@ import aircraft.properties as P
 from aircraft.plant import Command, Plant, PlantDivergence, PlantSettings
 from aircraft.wind import WindSettings, draw_wind_intensity_mps
 
+pytestmark = pytest.mark.integration  # starts subprocesses
+
 REPO = Path(__file__).resolve().parents[2]
 
 

@@ -22,6 +22,8 @@ from campaigns.montecarlo import draw_runs
 from campaigns.run import main
 from campaigns.settings import load_campaign
 
+pytestmark = pytest.mark.integration  # starts subprocesses
+
 
 REPO = Path(__file__).resolve().parents[2]
 RUNS = 3

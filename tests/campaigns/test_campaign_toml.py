@@ -16,6 +16,8 @@ from campaigns.run import main
 from campaigns.scenarios import resolve_scenario
 from campaigns.settings import CampaignSettings, load_campaign
 
+pytestmark = pytest.mark.integration  # starts subprocesses
+
 RUNS = 2
 
 

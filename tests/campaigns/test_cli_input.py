@@ -7,6 +7,8 @@ import pytest
 
 from campaigns.run import main
 
+pytestmark = pytest.mark.integration  # starts subprocesses
+
 
 @pytest.mark.parametrize("argv,needle", [
     ([], "missing SCENARIO"),

@@ -31,6 +31,8 @@ from campaigns.montecarlo import draw_runs
 from campaigns.records import COMPLETED, FAILED, RunRecord, run_paths, write_summary
 from campaigns.settings import CampaignSettings, load_campaign
 
+pytestmark = pytest.mark.integration  # starts subprocesses
+
 REPO = Path(__file__).resolve().parents[2]
 SPEED_MPS = 13.5
 DT_S = 0.1

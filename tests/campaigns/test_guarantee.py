@@ -21,6 +21,8 @@ from campaigns.records import RunRecord, run_paths, write_summary
 from campaigns.settings import CampaignSettings
 from guidance.waypoints import Phase
 
+pytestmark = pytest.mark.integration  # starts subprocesses
+
 ROWS = 400
 COL = {name: i for i, name in enumerate(COLUMNS)}
 LONG = ("du_mps", "dalpha_rad", "dtheta_rad", "dq_radps", "dh_m")

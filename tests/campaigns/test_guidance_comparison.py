@@ -24,6 +24,8 @@ from campaigns.settings import CampaignSettings, load_campaign
 
 from tests.conftest import GUIDANCE_WINDS_MPS as WINDS
 
+pytestmark = pytest.mark.integration  # starts subprocesses
+
 REPO = Path(__file__).resolve().parents[2]
 
 LAWS = ("paper", "l1", "npfg")

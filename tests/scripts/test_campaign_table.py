@@ -5,6 +5,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.integration  # starts subprocesses
+
 REPO = Path(__file__).resolve().parents[2]
 SCRIPT = REPO / "scripts" / "campaign_table.py"
 STATES = ("du_mps", "dalpha_rad", "dtheta_rad", "dq_radps", "dh_m", "dv_mps", "dp_radps",

@@ -4,6 +4,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.integration  # starts subprocesses
+
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "codegen_smpc.py"
 
 

@@ -5,6 +5,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.integration  # starts subprocesses
+
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "design_smpc.py"
 
 

@@ -4,7 +4,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from tests.campaigns.test_guarantee import ROWS, campaign, upper  # noqa: F401 - campaign: fixture
+
+pytestmark = pytest.mark.integration  # starts subprocesses
 
 
 def test_markdown_table_script(campaign, tmp_path):

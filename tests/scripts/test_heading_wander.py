@@ -12,6 +12,8 @@ import pytest
 from campaigns.metrics import STRAIGHT_PHASE, extra_heading_turns
 from campaigns.sil.flight_log import COLUMNS, FlightLog
 
+pytestmark = pytest.mark.integration  # starts subprocesses
+
 REPO = Path(__file__).resolve().parents[2]
 SCRIPT = REPO / "scripts" / "heading_wander.py"
 

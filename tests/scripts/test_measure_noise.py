@@ -10,6 +10,8 @@ import pytest
 from aircraft.linear_models import LATERAL_STATES, LONGITUDINAL_STATES
 from tests.aircraft.test_residuals import STATISTICS
 
+pytestmark = pytest.mark.integration  # starts subprocesses
+
 REPO = Path(__file__).resolve().parents[2]
 
 

@@ -15,6 +15,8 @@ from campaigns.records import COMPLETED, run_paths
 from campaigns.sil.flight_log import read_log
 from tests.campaigns.test_compare import campaign, run_cli  # noqa: F401 - fixture, helper
 
+pytestmark = pytest.mark.integration  # starts subprocesses
+
 REPO = Path(__file__).resolve().parents[2]
 
 

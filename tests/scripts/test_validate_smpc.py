@@ -10,6 +10,8 @@ import pytest
 import validate_smpc as validate
 from campaigns.metrics import DEVIATION_BOUNDS
 
+pytestmark = pytest.mark.integration  # starts subprocesses
+
 SCRIPT = Path(validate.__file__)
 
 
