@@ -84,6 +84,34 @@ def test_a_run_flies_the_design_the_campaign_shipped(monkeypatch):
     assert "stop after the design lookup" in outcome.record.reason
 
 
+def test_a_flight_that_fails_in_its_loop_raises_flight_failed_from_the_error():
+    """sil.fly raises FlightFailed from the loop's error, with its message, the log and the
+    loop steps flown before it (what the runner and the live vehicle record)."""
+    from pathlib import Path
+
+    import pytest
+
+    from aircraft.plant import PlantDivergence
+    from campaigns.sil import loop as sil
+    from tests.campaigns.doubles import DivergingAutopilot
+
+    plan = Path(__file__).resolve().parents[2] / "campaigns" / "landslide.plan"
+    settings = CampaignSettings(scenario="landslide", mission_path=str(plan), runs=1,
+                                max_sim_time_s=60.0)
+    with pytest.raises(sil.FlightFailed) as caught:
+        sil.fly(settings, draw_runs(settings)[0], autopilot=DivergingAutopilot(settings))
+    failed = caught.value
+    assert isinstance(failed.__cause__, PlantDivergence)
+    assert str(failed) == str(failed.__cause__) and "diverged" in str(failed)
+    rows = len(failed.partial_log)
+    assert 0 < rows and failed.partial_log["time_s"][-1] < 60.0
+    for loop in ("longitudinal", "lateral"):
+        assert rows <= sum(failed.loop_steps[loop].values()) <= rows + 1
+    again = pickle.loads(pickle.dumps(failed))
+    assert str(again) == str(failed) and again.loop_steps == failed.loop_steps
+    assert np.array_equal(again.partial_log.data, failed.partial_log.data)
+
+
 def test_fixed_wind_draws_everything_else_as_the_symmetric_draw():
     """wind_draw = "fixed": every run flies wind_max_mps, and its factors and turbulence
     seed are those of the symmetric draw (the guidance comparison's same draws)."""
