@@ -30,6 +30,7 @@ def test_contract(models):
     assert not lon.A.flags.writeable
 
 
+@pytest.mark.slow
 def test_zero_order_hold(models):
     for loop in (models.longitudinal, models.lateral):
         n, m = loop.B.shape
@@ -61,6 +62,7 @@ def test_lateral_modes(models):
     assert all(m.eigenvalue.real < 0 for m in modes)
 
 
+@pytest.mark.slow
 def test_a_function_of_the_uncertain_parameters(models):
     heavy = linearize(mass_scale=1.3)
     fast = linearize(speed_scale=1.3)

@@ -67,6 +67,7 @@ def test_elevon_mixing_and_saturation():
         assert fdm[P.AILERON_POS_RAD] == pytest.approx((left - right) / 2 * math.radians(30))
 
 
+@pytest.mark.slow
 def test_servo_rate_limit():
     plant = Plant()
     fdm = plant.fdm
@@ -95,6 +96,7 @@ def _fly(wind: WindSettings, seconds: float = 20.0) -> np.ndarray:
     return np.array(track)
 
 
+@pytest.mark.slow
 def test_steady_wind_drifts_the_track():
     still = _fly(WindSettings(intensity_mps=0.0))
     blown = _fly(WindSettings(toward_deg=120.0, intensity_mps=1.0))  # air moves toward ESE
@@ -103,6 +105,7 @@ def test_steady_wind_drifts_the_track():
     np.testing.assert_allclose(drift, expected, atol=0.5)
 
 
+@pytest.mark.slow
 def test_turbulence_same_seed_same_trajectory_bit_for_bit():
     wind = WindSettings(toward_deg=45.0, intensity_mps=0.7, turbulence_wind_20ft_mps=3.0,
                         turbulence_seed=11)
@@ -144,6 +147,7 @@ def test_bad_settings(field, value):
         PlantSettings(**{field: value})
 
 
+@pytest.mark.slow
 def test_no_jsbsim_output_unless_asked(tmp_path):
     code = ("from aircraft.plant import Plant, PlantSettings\n"
             "p = Plant(PlantSettings(jsbsim_output_csv=%r))\n"

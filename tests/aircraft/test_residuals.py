@@ -49,6 +49,7 @@ def test_holding_gain_scalar_riccati():
     assert k[0, 0] == pytest.approx(-p / (1.0 + p), abs=1e-12)
 
 
+@pytest.mark.slow
 def test_calm_air_at_trim_without_excitation_has_no_residual():
     # trimmed, nothing moves: w is the trim's and the linearization's precision only
     result = measure_residuals(ResidualFlightSettings(duration_s=20.0, **CALM, **NO_EXCITATION))
@@ -81,6 +82,7 @@ def test_residual_is_the_one_step_model_miss(turbulent):
         assert st.mean == pytest.approx(loop.residuals[:, 0].mean(), abs=1e-15)
 
 
+@pytest.mark.slow
 def test_same_seed_same_numbers_other_seed_other_numbers():
     settings = ResidualFlightSettings(duration_s=15.0, seed=5)
     a, b = measure_residuals(settings), measure_residuals(settings)

@@ -22,7 +22,7 @@ from campaigns.montecarlo import draw_runs
 from campaigns.run import main
 from campaigns.settings import load_campaign
 
-pytestmark = pytest.mark.integration  # starts subprocesses
+pytestmark = [pytest.mark.integration, pytest.mark.slow]  # subprocesses; slow
 
 
 REPO = Path(__file__).resolve().parents[2]

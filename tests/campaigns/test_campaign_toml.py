@@ -57,6 +57,7 @@ def first(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_rerunning_a_folders_campaign_toml_reproduces_its_flights(first, tmp_path):
     again = tmp_path / "B"
     proc = _run("--config", first / "campaign.toml", "--out", again, "--no-plots",
@@ -66,6 +67,7 @@ def test_rerunning_a_folders_campaign_toml_reproduces_its_flights(first, tmp_pat
     _assert_same_flights(first, again)
 
 
+@pytest.mark.slow
 def test_a_guidance_table_value_changes_the_flight(first, tmp_path, capsys):
     text = (first / "campaign.toml").read_text()
     assert "\nheading_kp = 1.0\n" in text
@@ -83,6 +85,7 @@ def test_a_guidance_table_value_changes_the_flight(first, tmp_path, capsys):
     assert max(abs(base["phi_ref_rad"] - stiff["phi_ref_rad"])) > 1e-3
 
 
+@pytest.mark.slow
 def test_resuming_with_another_table_value_is_refused(first, tmp_path, capsys):
     config = tmp_path / "other.toml"
     config.write_text((first / "campaign.toml").read_text().replace(
@@ -136,6 +139,7 @@ def test_a_bad_key_or_value_in_any_table_exits_2_and_writes_nothing(tmp_path, ca
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_the_module_exits_2_without_traceback_on_a_bad_table(tmp_path):
     config = tmp_path / "campaign.toml"
     config.write_text(_config_text().replace("\nefficiency = 0.85\n", "\nefficiency = 1.5\n"))

@@ -53,6 +53,7 @@ def test_config_file_with_unknown_key(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_module_entry_point_exits_2_without_traceback(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "campaigns.run", "nowhere", "--out",
                            str(tmp_path / "o")], capture_output=True, text=True, timeout=60)

@@ -253,6 +253,7 @@ def test_tolerances_partial_file_and_errors(tmp_path):
 
 # ---------------------------------------------------------------------------- comparisons
 
+@pytest.mark.slow
 def test_campaign_against_itself_passes_with_zero_deviation(campaign, capsys):
     code, out, err = run_cli(capsys, campaign, campaign)
     assert code == 0, out
@@ -284,6 +285,7 @@ def test_timing_columns_and_wall_times_are_not_compared(campaign, tmp_path):
                if m.tolerance is not None)
 
 
+@pytest.mark.slow
 def test_one_shifted_run_fails_and_is_named(campaign, tmp_path, capsys):
     offset = 5.0  # > the 3 m horizontal path tolerance
     new = modified_copy(campaign, tmp_path / "new", 1, shifted_east(offset))
@@ -322,6 +324,7 @@ def test_small_shift_within_tolerance_passes(campaign, tmp_path):
         1.0, abs=0.05)
 
 
+@pytest.mark.slow
 def test_time_shift_on_the_same_path_passes_under_path_alignment(campaign, tmp_path,
                                                                    capsys):
     dt = 1.05
@@ -364,6 +367,7 @@ def test_single_run_csvs(campaign, tmp_path, capsys):
     assert "horizontal_path_max_m" in out.splitlines()[-1]
 
 
+@pytest.mark.slow
 def test_report_writes_markdown_and_figures(campaign, tmp_path, capsys):
     new = modified_copy(campaign, tmp_path / "new", 1, shifted_east(5.0))
     report = tmp_path / "report"
@@ -428,6 +432,7 @@ def _bad_inputs(campaign: Path, tmp: Path):
     ]
 
 
+@pytest.mark.slow
 def test_bad_inputs_exit_2_with_one_line(campaign, tmp_path, capsys):
     cases = _bad_inputs(campaign, tmp_path)
     before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
@@ -443,6 +448,7 @@ def test_bad_inputs_exit_2_with_one_line(campaign, tmp_path, capsys):
     assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
 
 
+@pytest.mark.slow
 def test_module_entry_point_no_traceback(campaign, tmp_path):
     result = subprocess.run([sys.executable, "-m", "campaigns.compare", str(campaign),
                              str(tmp_path / "missing")], capture_output=True, text=True,
@@ -463,6 +469,7 @@ def test_tolerance_fields_are_the_table_metrics(campaign):
 
 # ---------------------------------------------------------------------------- references
 
+@pytest.mark.slow
 def test_campaign_before_the_loop_kinds_compares_with_a_new_one(campaign, tmp_path, capsys):
     """REF written before the ``loop_*_kind`` columns and ``loop_steps`` (as the committed
     references are) against NEW with them, both ways, report included."""

@@ -19,6 +19,7 @@ def test_comparison_spec_is_nominal_with_the_given_wind():
     assert spec == comparison_spec(s, 1.0)  # seeded: the same turbulence seed every time
 
 
+@pytest.mark.slow
 def test_short_comparison_writes_table_json_and_3d_figure(tmp_path, capsys):
     from guidance.mission_files import mission_from_local, write_plan
 

@@ -92,6 +92,7 @@ def test_marks_one_point_per_row_served_by_each_fallback():
     plt.close(fig)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("log_fn, counted", [(kind_log, True), (old_log, False)])
 def test_campaign_figures_run_with_and_without_kind_columns(tmp_path, log_fn, counted):
     import matplotlib.image

@@ -173,6 +173,7 @@ def test_verdicts_and_the_note_name_the_state_and_where(campaign, capsys):
     assert any("not completed" in note and "2" in note for note in result["notes"])
 
 
+@pytest.mark.slow
 def test_text_output_and_figure(campaign, capsys):
     assert main([str(campaign)]) == 0
     out = capsys.readouterr()
@@ -230,6 +231,7 @@ def test_only_failed_runs_and_cut_logs_are_bad_input(campaign, capsys):
     assert "no column du_mps" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_module_entry_point_no_traceback(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "campaigns.experiments.guarantee",
                            str(tmp_path / "x")], capture_output=True, text=True, timeout=60)

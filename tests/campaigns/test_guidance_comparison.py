@@ -24,7 +24,7 @@ from campaigns.settings import CampaignSettings, load_campaign
 
 from tests.conftest import GUIDANCE_WINDS_MPS as WINDS
 
-pytestmark = pytest.mark.integration  # starts subprocesses
+pytestmark = [pytest.mark.integration, pytest.mark.slow]  # subprocesses; slow
 
 REPO = Path(__file__).resolve().parents[2]
 

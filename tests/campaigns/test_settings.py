@@ -172,6 +172,7 @@ def test_known_mass_scale_round_trips_and_is_checked(tmp_path):
         CampaignSettings(scenario="paddy", mission_path="x", known_mass_scale=1)
 
 
+@pytest.mark.slow
 def test_trim_schedule_at_the_known_mass():
     """At the nominal mass the table is the linearization's trim; a heavier aircraft trims
     at more alpha and throttle and less (more nose-up) elevator at the same airspeed."""
@@ -264,6 +265,7 @@ def test_the_design_cache_is_keyed_by_the_smpc_table(monkeypatch):
     assert sil.design_for(_settings(controller="lqmpc", controller_dt_s=0.01)) is None
 
 
+@pytest.mark.slow
 def test_the_autopilot_takes_the_qp_table(monkeypatch, tmp_path):
     """[qp] backend and soft_fallback reach both loops of the SMPC autopilot (on a small
     design of the synthetic models, installed as a campaign's main process ships it)."""

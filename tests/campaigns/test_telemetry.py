@@ -20,7 +20,7 @@ from pymavlink import mavutil  # noqa: E402
 from guidance.mission_files import load_mission, mission_from_local, write_plan  # noqa: E402
 from .loopback import NORTH, east_deg_per_m, free_udp_port  # noqa: E402
 
-pytestmark = pytest.mark.integration  # starts subprocesses
+pytestmark = [pytest.mark.integration, pytest.mark.slow]  # subprocesses; slow
 
 mavlink = mavutil.mavlink
 REPO = Path(__file__).resolve().parents[2]

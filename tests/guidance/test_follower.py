@@ -34,6 +34,7 @@ def missions():
             for name in ("landslide", "paddy", "urban")}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("law", ["l1", "npfg"])
 @pytest.mark.parametrize("wind", [0.0, 8.0])
 @pytest.mark.parametrize("name", ["landslide", "paddy", "urban"])

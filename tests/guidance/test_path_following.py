@@ -135,6 +135,7 @@ def test_a_circle_is_joined_and_held(law):
     assert np.max(np.abs(radii[-1000:] - 150.0)) < 0.1
 
 
+@pytest.mark.slow
 def test_npfg_holds_a_circle_in_wind_with_its_feedforward():
     """In 5 m/s of wind the ground track stays on the circle: the feedforward
     ``v_A kappa_p V_Gt (1 + w_t / V_At)`` gives the heading rate the wind asks for."""

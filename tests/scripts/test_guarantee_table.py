@@ -8,7 +8,7 @@ import pytest
 
 from tests.campaigns.test_guarantee import ROWS, campaign, upper  # noqa: F401 - campaign: fixture
 
-pytestmark = pytest.mark.integration  # starts subprocesses
+pytestmark = [pytest.mark.integration, pytest.mark.slow]  # subprocesses; slow
 
 
 def test_markdown_table_script(campaign, tmp_path):

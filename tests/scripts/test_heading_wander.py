@@ -12,7 +12,7 @@ import pytest
 from campaigns.metrics import STRAIGHT_PHASE, extra_heading_turns
 from campaigns.sil.flight_log import COLUMNS, FlightLog
 
-pytestmark = pytest.mark.integration  # starts subprocesses
+pytestmark = [pytest.mark.integration, pytest.mark.slow]  # subprocesses; slow
 
 REPO = Path(__file__).resolve().parents[2]
 SCRIPT = REPO / "scripts" / "heading_wander.py"

@@ -10,7 +10,7 @@ import pytest
 from aircraft.linear_models import LATERAL_STATES, LONGITUDINAL_STATES
 from tests.aircraft.test_residuals import STATISTICS
 
-pytestmark = pytest.mark.integration  # starts subprocesses
+pytestmark = [pytest.mark.integration, pytest.mark.slow]  # subprocesses; slow
 
 REPO = Path(__file__).resolve().parents[2]
 

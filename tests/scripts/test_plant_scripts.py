@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.integration  # starts subprocesses
+pytestmark = [pytest.mark.integration, pytest.mark.slow]  # subprocesses; slow
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -12,6 +12,7 @@ ROOT = Path(__file__).resolve().parents[2]
 NAMES = ("landslide", "paddy", "urban")
 
 
+@pytest.mark.slow
 def test_summary_is_printed_and_a_figure_written_per_mission(tmp_path):
     """The user's script: one figure per mission, one line of figures per flight."""
     for name in NAMES:

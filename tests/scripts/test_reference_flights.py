@@ -20,6 +20,7 @@ pytestmark = pytest.mark.integration  # starts subprocesses
 REPO = Path(__file__).resolve().parents[2]
 
 
+@pytest.mark.slow
 def test_committed_references_are_small_complete_and_pass_against_themselves(capsys):
     from reference_flights import (REFERENCE_COLUMNS, REFERENCE_DIR,
                                    REFERENCE_RUNS, REFERENCE_SEED,
@@ -46,6 +47,7 @@ def test_committed_references_are_small_complete_and_pass_against_themselves(cap
         assert f"planned path: {REFERENCE_DIR / 'missions'}" in out  # found in this checkout
 
 
+@pytest.mark.slow
 def test_ci_script_bad_input_exits_2(tmp_path):
     script = REPO / "scripts" / "ci_flight_regression.py"
     for argv, word in [(["--references", str(tmp_path)], "no reference campaigns"),

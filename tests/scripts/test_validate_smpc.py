@@ -46,6 +46,7 @@ def test_cli_bad_input_exits_2_with_one_line(argv, needle, capsys):
     assert needle in err
 
 
+@pytest.mark.slow
 def test_script_entry_point_no_traceback():
     proc = subprocess.run([sys.executable, str(SCRIPT), "--runs", "-1"],
                           capture_output=True, text=True, timeout=60)

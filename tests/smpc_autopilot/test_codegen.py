@@ -195,6 +195,7 @@ def test_without_its_soft_qp_a_capped_c_step_falls_back_to_feedback(small_design
         CodegenSettings(soft_iterations=-1)
 
 
+@pytest.mark.slow
 @needs_avr
 def test_avr_size_and_simavr_cycles(small_design, generated):
     """The step links for atxmega256a3u within its flash and SRAM; in simavr (atmega1284p)

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from smpc_autopilot.design import design_smpc
 from smpc_autopilot.sampling import sample_count
@@ -34,6 +35,7 @@ def test_sample_count_from_bound_when_not_overridden(small_settings):
     assert sample_count(s.horizon_steps * 2, s.epsilon, s.delta) > 400
 
 
+@pytest.mark.slow
 def test_cache_hit_loads_the_same_design_and_is_keyed_by_settings(small_settings, tmp_path):
     d1 = design_smpc(small_settings, models_provider=synthetic_linearize, cache_dir=tmp_path)
     d2 = design_smpc(small_settings, models_provider=synthetic_linearize, cache_dir=tmp_path)
@@ -47,6 +49,7 @@ def test_cache_hit_loads_the_same_design_and_is_keyed_by_settings(small_settings
     assert len(list(tmp_path.glob("*.npz"))) == 2 and not list(tmp_path.glob("*.tmp*"))
 
 
+@pytest.mark.slow
 def test_provider_without_fingerprint_is_keyed_by_its_models(small_settings, tmp_path):
     def provider(**kw):
         return synthetic_linearize(**kw)
@@ -62,6 +65,7 @@ def test_provider_without_fingerprint_is_keyed_by_its_models(small_settings, tmp
     assert a.key != b.key
 
 
+@pytest.mark.slow
 def test_exact_reduction_design_is_not_more_conservative(small_settings, tmp_path, rng):
     s = small_settings.replace(horizon_steps=2, sample_count_override=120,
                                interpolation_check_points=0)
@@ -82,6 +86,7 @@ def test_exact_reduction_design_is_not_more_conservative(small_settings, tmp_pat
         assert n_e >= n_c
 
 
+@pytest.mark.slow
 def test_final_redundancy_removal_keeps_the_feasible_set(small_settings, tmp_path, rng):
     from smpc_autopilot.qp import LoopQP
     a = design_smpc(small_settings, models_provider=synthetic_linearize, cache_dir=tmp_path)
@@ -114,6 +119,7 @@ def test_final_redundancy_removal_keeps_the_feasible_set(small_settings, tmp_pat
         assert 0 < fb.sum() < len(fb) and np.array_equal(fa, fb)
 
 
+@pytest.mark.slow
 def test_more_cells_are_less_conservative(small_settings, tmp_path):
     """Partitioned compression: more cells accept at least as many deviations (each cell's
     row lies inside the one-cell row's half-space up to the shared centre, so the set grows

@@ -56,6 +56,7 @@ def test_expected_lyapunov_scalar_closed_form():
     assert np.isclose(P[0, 0], 2.0 / (1 - 0.5 * (0.25 + 0.81)), rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_S_against_monte_carlo(synthetic_models, rng):
     mdl = synthetic_models[1]
     s = SMPCSettings()

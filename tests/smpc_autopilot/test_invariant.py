@@ -69,6 +69,7 @@ def test_no_terminal_set_fits_a_box_smaller_than_the_minimal_rpi_set():
     assert terminal_rpi_obstruction(loop)["possible"]
 
 
+@pytest.mark.slow
 def test_the_gain_search_finds_the_deadbeat_gain_of_a_scalar_family():
     """x+ = a x + u + w, a in {0.8, 1.0}, |w| <= 0.1, box 1: the reach of u = K x is
     0.1 / (1 - max|a + K|), smallest at K = -0.9 (both models at 0.1): 0.1 / 0.9. With an

@@ -49,6 +49,7 @@ def _group(setup, rng, N=300, T=3, step=2, index=4):
     raise AssertionError
 
 
+@pytest.mark.slow
 def test_exact_reduction_accepts_and_rejects_the_same_points(setup, rng):
     mdl, g = _group(setup, rng)
     n = mdl.n
@@ -80,6 +81,7 @@ def test_exact_reduction_on_a_known_polytope(rng):
     assert trivially_redundant(np.array([[1.0, 1.0]]), np.array([10.0]), -np.ones(2), np.ones(2))[0]
 
 
+@pytest.mark.slow
 def test_compression_is_an_inner_approximation(setup, rng):
     mdl, g = _group(setup, rng, N=2000, T=4, step=4, index=0)
     n = mdl.n

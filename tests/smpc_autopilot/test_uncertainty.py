@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from smpc_autopilot.uncertainty import gram_1d, hat_weights, interpolation_error
 
@@ -25,6 +26,7 @@ def test_interpolant_reproduces_grid_and_trilinear_functions(synthetic_models, r
     assert np.allclose(f, (1 + s[:, 0]) * (2 - s[:, 1]) * (0.5 + s[:, 2]), atol=1e-12)
 
 
+@pytest.mark.slow
 def test_gram_matches_monte_carlo(rng):
     m1 = gram_1d(3)
     assert np.isclose(m1.sum(), 1.0)

@@ -6,6 +6,8 @@ import pytest
 from smpc_autopilot.design import design_smpc
 from smpc_autopilot.validation import clopper_pearson, simulate_loop
 
+pytestmark = pytest.mark.slow
+
 
 def test_clopper_pearson_known_values():
     lo, hi = clopper_pearson(0, 100, 0.95)
