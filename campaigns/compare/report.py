@@ -25,8 +25,9 @@ import numpy as np  # noqa: E402
 from campaigns.compare.comparison import (Comparison, PairComparison, differing_rows,  # noqa: E402
                                           table_rows, verdict)
 from campaigns.compare.align import PATH_WINDOW_M  # noqa: E402
-from campaigns.compare.align import deviation_profile  # noqa: E402
+from campaigns.compare.align import Track, deviation_profile  # noqa: E402
 from campaigns.sil.flight_log import atomic_savefig, atomic_write_text  # noqa: E402
+from campaigns.tables import markdown_header, markdown_row  # noqa: E402
 
 __all__ = ["write_report", "pair_figure", "report_markdown"]
 
@@ -34,9 +35,8 @@ __all__ = ["write_report", "pair_figure", "report_markdown"]
 def _profiles(pair: PairComparison):
     """Per-sample horizontal deviation of REF's samples: by path and by time."""
     r, n = pair.ref.log, pair.new.log
-    by_path, _ = deviation_profile(pair.ref_progress_m, r["north_m"], r["east_m"], r["h_m"],
-                          pair.new_progress_m, n["north_m"], n["east_m"], n["h_m"],
-                          PATH_WINDOW_M)
+    by_path, _ = deviation_profile(Track.from_log(r, pair.ref_progress_m),
+                                   Track.from_log(n, pair.new_progress_m), PATH_WINDOW_M)
     t = r["time_s"]
     if len(n):
         inside = (t >= n["time_s"][0]) & (t <= n["time_s"][-1])
@@ -105,21 +105,21 @@ def report_markdown(comparison: Comparison, figures: dict[int, str]) -> str:
              f"- planned path: `{comparison.path_source}`"]
     lines += [f"- note: {note}" for note in comparison.notes]
     lines += ["", f"**{verdict(comparison)}**", "", "## Tolerances", "",
-              "| metric | tolerance |", "|---|---|"]
+              *markdown_header(("metric", "tolerance"))]
     for f in dataclasses.fields(comparison.tolerances):
-        lines.append(f"| {f.name} | {getattr(comparison.tolerances, f.name):g} |")
+        lines.append(markdown_row([f.name, f"{getattr(comparison.tolerances, f.name):g}"]))
     rows = table_rows(comparison)
     header = rows[0][2:]
     for pair in comparison.pairs:
         lines += ["", f"## Run {pair.index} (seed {pair.seed}): "
                   + ("within tolerance" if pair.passed else "**out of tolerance**"), "",
-                  "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+                  *markdown_header(header)]
         for row in rows[1:]:
             if row[0] == str(pair.index):
                 cells = row[2:]
                 if cells[5] == "FAIL":
                     cells = [f"**{c}**" if c else c for c in cells]
-                lines.append("| " + " | ".join(cells) + " |")
+                lines.append(markdown_row(cells))
         if not pair.passed and differing_rows(pair):
             lines += ["", "```", *differing_rows(pair), "```"]
         if pair.index in figures:

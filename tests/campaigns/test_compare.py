@@ -21,7 +21,7 @@ import pytest
 
 from campaigns.compare.cli import main
 from campaigns.compare.comparison import compare_paths
-from campaigns.compare.align import (deviation_profile, path_aligned_deviation,
+from campaigns.compare.align import (Track, deviation_profile, path_aligned_deviation,
                                      path_progress, time_aligned_deviation)
 from campaigns.compare.tolerances import DEFAULT_TOLERANCES_PATH, Tolerances, load_tolerances
 from campaigns.config import SettingsError
@@ -30,6 +30,8 @@ from campaigns.metrics import DEVIATION_BOUNDS, STRAIGHT_PHASE, compute_metrics
 from campaigns.montecarlo import draw_runs
 from campaigns.records import COMPLETED, FAILED, RunRecord, run_paths, write_summary
 from campaigns.settings import CampaignSettings, load_campaign
+
+pytestmark = pytest.mark.integration  # starts subprocesses
 
 REPO = Path(__file__).resolve().parents[2]
 SPEED_MPS = 13.5
@@ -195,7 +197,7 @@ def test_parallel_offset_is_the_offset_under_both_alignments():
     assert by_time.horizontal_max_m == pytest.approx(4.0, abs=1e-12)
     assert by_time.horizontal_rms_m == pytest.approx(4.0, abs=1e-12)
     assert by_time.vertical_max_m == pytest.approx(0.5, abs=1e-12)
-    by_path = path_aligned_deviation(t, n, e, h, s, t, n, e + 4.0, h - 0.5, s)
+    by_path = path_aligned_deviation(Track(t, n, e, h, s), Track(t, n, e + 4.0, h - 0.5, s))
     assert by_path.horizontal_max_m == pytest.approx(4.0, abs=1e-9)
     assert by_path.vertical_max_m == pytest.approx(0.5, abs=1e-9)
     assert by_path.matched >= 2 * t.size - 4  # only the clamped end samples are left out
@@ -211,7 +213,8 @@ def test_time_shift_is_v_dt_by_time_and_nothing_by_path():
     assert by_time.horizontal_max_m == pytest.approx(SPEED_MPS * dt, rel=1e-12)
     s_ref = path_progress(n_ref, zeros, [0.0, 1000.0], [0.0, 0.0])
     s_new = path_progress(n_new, zeros, [0.0, 1000.0], [0.0, 0.0])
-    by_path = path_aligned_deviation(t, n_ref, zeros, h, s_ref, t, n_new, zeros, h, s_new)
+    by_path = path_aligned_deviation(Track(t, n_ref, zeros, h, s_ref),
+                                     Track(t, n_new, zeros, h, s_new))
     assert by_path.horizontal_max_m == pytest.approx(0.0, abs=1e-9)
     # REF's first 1.25 s lie before NEW's start, NEW's last 1.25 s after REF's end:
     # not matched, not a deviation
@@ -222,7 +225,7 @@ def test_profile_is_nan_where_the_other_track_has_no_sample_in_the_window():
     s_a = np.array([0.0, 100.0, 400.0])
     s_b = np.array([90.0, 100.0, 110.0])
     z = np.zeros(3)
-    horizontal, _ = deviation_profile(s_a, s_a, z, z, s_b, s_b, z, z, 50.0)
+    horizontal, _ = deviation_profile(Track(z, s_a, z, z, s_a), Track(z, s_b, z, z, s_b), 50.0)
     assert np.isnan(horizontal[0]) and horizontal[1] == 0.0 and np.isnan(horizontal[2])
 
 
@@ -250,6 +253,7 @@ def test_tolerances_partial_file_and_errors(tmp_path):
 
 # ---------------------------------------------------------------------------- comparisons
 
+@pytest.mark.slow
 def test_campaign_against_itself_passes_with_zero_deviation(campaign, capsys):
     code, out, err = run_cli(capsys, campaign, campaign)
     assert code == 0, out
@@ -281,6 +285,7 @@ def test_timing_columns_and_wall_times_are_not_compared(campaign, tmp_path):
                if m.tolerance is not None)
 
 
+@pytest.mark.slow
 def test_one_shifted_run_fails_and_is_named(campaign, tmp_path, capsys):
     offset = 5.0  # > the 3 m horizontal path tolerance
     new = modified_copy(campaign, tmp_path / "new", 1, shifted_east(offset))
@@ -319,6 +324,7 @@ def test_small_shift_within_tolerance_passes(campaign, tmp_path):
         1.0, abs=0.05)
 
 
+@pytest.mark.slow
 def test_time_shift_on_the_same_path_passes_under_path_alignment(campaign, tmp_path,
                                                                    capsys):
     dt = 1.05
@@ -361,6 +367,7 @@ def test_single_run_csvs(campaign, tmp_path, capsys):
     assert "horizontal_path_max_m" in out.splitlines()[-1]
 
 
+@pytest.mark.slow
 def test_report_writes_markdown_and_figures(campaign, tmp_path, capsys):
     new = modified_copy(campaign, tmp_path / "new", 1, shifted_east(5.0))
     report = tmp_path / "report"
@@ -425,6 +432,7 @@ def _bad_inputs(campaign: Path, tmp: Path):
     ]
 
 
+@pytest.mark.slow
 def test_bad_inputs_exit_2_with_one_line(campaign, tmp_path, capsys):
     cases = _bad_inputs(campaign, tmp_path)
     before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
@@ -440,6 +448,7 @@ def test_bad_inputs_exit_2_with_one_line(campaign, tmp_path, capsys):
     assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
 
 
+@pytest.mark.slow
 def test_module_entry_point_no_traceback(campaign, tmp_path):
     result = subprocess.run([sys.executable, "-m", "campaigns.compare", str(campaign),
                              str(tmp_path / "missing")], capture_output=True, text=True,
@@ -460,6 +469,7 @@ def test_tolerance_fields_are_the_table_metrics(campaign):
 
 # ---------------------------------------------------------------------------- references
 
+@pytest.mark.slow
 def test_campaign_before_the_loop_kinds_compares_with_a_new_one(campaign, tmp_path, capsys):
     """REF written before the ``loop_*_kind`` columns and ``loop_steps`` (as the committed
     references are) against NEW with them, both ways, report included."""

@@ -10,6 +10,8 @@ import pytest
 import validate_smpc as validate
 from campaigns.metrics import DEVIATION_BOUNDS
 
+pytestmark = pytest.mark.integration  # starts subprocesses
+
 SCRIPT = Path(validate.__file__)
 
 
@@ -44,6 +46,7 @@ def test_cli_bad_input_exits_2_with_one_line(argv, needle, capsys):
     assert needle in err
 
 
+@pytest.mark.slow
 def test_script_entry_point_no_traceback():
     proc = subprocess.run([sys.executable, str(SCRIPT), "--runs", "-1"],
                           capture_output=True, text=True, timeout=60)
