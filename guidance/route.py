@@ -33,7 +33,7 @@ from guidance.angles import wrap_pi
 from guidance.cross_track import Leg
 from guidance.settings import LEG_TOLERANCE_M
 
-__all__ = ["Route", "points_of"]
+__all__ = ["Route", "OnRoute", "points_of"]
 
 #: A corner's turn is counted at most this in the short-leg test, rad (so ``tan`` of its
 #: half stays finite; the test bounds the sum by a turn diameter anyway).
@@ -137,3 +137,25 @@ def _check_lengths(points, pairs, proximity_radius_m: float) -> None:
             raise ValueError(
                 f"leg from waypoint {i} to waypoint {j} is {length:.1f} m, shorter than "
                 f"the {proximity_radius_m} m proximity radius")
+
+
+class OnRoute:
+    """The route's points, legs and loop flag, read through a guidance's ``route``
+    attribute (a :class:`Route`): shared by the waypoint guidance and the path follower."""
+
+    route: Route
+
+    @property
+    def points(self) -> tuple[tuple[float, float, float], ...]:
+        """``(north_m, east_m, altitude_m)`` of each waypoint."""
+        return self.route.points
+
+    @property
+    def legs(self) -> tuple[Leg, ...]:
+        """legs[i] runs from waypoint i to waypoint i + 1 (to 0 for the closing leg)."""
+        return self.route.legs
+
+    @property
+    def loop(self) -> bool:
+        """After the last waypoint the mission starts again."""
+        return self.route.loop

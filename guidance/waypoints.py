@@ -57,7 +57,7 @@ from guidance.angles import wrap_pi
 from guidance.cross_track import Leg
 from guidance.lead_turns import LeadTurns
 from guidance.references import GuidanceReference, NavState, Phase, ReachEvent
-from guidance.route import Route
+from guidance.route import OnRoute, Route
 from guidance.settings import GuidanceSettings
 from guidance.smoother import ReferenceSmoother
 from guidance.turn_execution import TurnExecution
@@ -68,7 +68,7 @@ from guidance.turns import (TurnModel, TurnPlan, TurnStart, heading_for_course, 
 __all__ = ["GuidanceReference", "NavState", "Phase", "ReachEvent", "WaypointGuidance"]
 
 
-class WaypointGuidance:
+class WaypointGuidance(OnRoute):
     """The paper's waypoint guidance over a mission in the local frame.
 
     Parameters
@@ -105,21 +105,6 @@ class WaypointGuidance:
         self.lead_turns = LeadTurns(self.route, self._smoother, settings)
         self._configure(settings)
         self.reset()
-
-    @property
-    def points(self) -> tuple[tuple[float, float, float], ...]:
-        """``(north_m, east_m, altitude_m)`` of each waypoint."""
-        return self.route.points
-
-    @property
-    def legs(self) -> tuple[Leg, ...]:
-        """legs[i] runs from waypoint i to waypoint i + 1 (to 0 for the closing leg)."""
-        return self.route.legs
-
-    @property
-    def loop(self) -> bool:
-        """After the last waypoint the mission starts again."""
-        return self.route.loop
 
     def _configure(self, settings: GuidanceSettings) -> None:
         """Cache the constants of the update as floats."""

@@ -59,7 +59,7 @@ from guidance.cross_track import Leg
 from guidance.path_following.paths import LinePath
 from guidance.path_following.state import PathFollowingLaw, VehicleState
 from guidance.references import GuidanceReference, Phase, ReachEvent
-from guidance.route import Route
+from guidance.route import OnRoute, Route
 from guidance.settings import GuidanceSettings
 
 __all__ = ["PathFollowingGuidance", "WaypointUnreachable"]
@@ -72,7 +72,7 @@ class WaypointUnreachable(RuntimeError):
     """The aircraft circles a waypoint without ever meeting its acceptance test."""
 
 
-class PathFollowingGuidance:
+class PathFollowingGuidance(OnRoute):
     """A mission flown by a path-following law (module docstring).
 
     Parameters
@@ -200,21 +200,6 @@ class PathFollowingGuidance:
         elif target > 0:
             self._leg = self.legs[target - 1]
         # inside its acceptance already: reached at the next update
-
-    @property
-    def points(self) -> tuple[tuple[float, float, float], ...]:
-        """``(north_m, east_m, altitude_m)`` of each waypoint."""
-        return self.route.points
-
-    @property
-    def legs(self) -> tuple[Leg, ...]:
-        """legs[i] runs from waypoint i to waypoint i + 1 (to 0 for the closing leg)."""
-        return self.route.legs
-
-    @property
-    def loop(self) -> bool:
-        """After the last waypoint the mission starts again."""
-        return self.route.loop
 
     @property
     def target(self) -> int:
