@@ -107,6 +107,11 @@ class SMPCSettings:
         ellipsoid containing the scaled state box's ball; 0: no input condition on K.
     seed : int
         Seed of every random draw of the design (samples and held-out check points).
+    input_blocks : tuple of int
+        Move blocking of the correction terms v (:mod:`smpc_autopilot.blocking`): block
+        lengths, positive and summing to ``horizon_steps`` (e.g. ``(1, 3, 11)``), v held
+        constant over each block, then the rows redundant in the blocked space removed;
+        empty (default): one decision per step, no blocking.
     """
 
     horizon_steps: int = 15
@@ -138,6 +143,7 @@ class SMPCSettings:
     first_step_set_max: float = 1.0
     final_redundancy_removal: bool = True
     seed: int = 20190611
+    input_blocks: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("q_long_diag", "r_long_diag", "q_lat_diag", "r_lat_diag",
@@ -208,6 +214,19 @@ class SMPCSettings:
             raise SettingsError("final_redundancy_removal: expected true or false")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise SettingsError("seed: expected a non-negative integer")
+        self._check_input_blocks()
+
+    def _check_input_blocks(self) -> None:
+        try:
+            blocks = tuple(self.input_blocks)
+        except TypeError:
+            raise SettingsError("input_blocks: expected a list of positive integers") from None
+        if any(isinstance(b, bool) or not isinstance(b, int) or b < 1 for b in blocks):
+            raise SettingsError(f"input_blocks: expected positive integers, got {list(blocks)!r}")
+        if blocks and sum(blocks) != self.horizon_steps:
+            raise SettingsError(f"input_blocks: the block lengths {list(blocks)} sum to "
+                                f"{sum(blocks)}, not to horizon_steps = {self.horizon_steps}")
+        object.__setattr__(self, "input_blocks", blocks)
 
     # ------------------------------------------------------------------ helpers
     def to_dict(self) -> dict:
