@@ -47,12 +47,13 @@ are always kept (the soft QP keeps them hard).
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 
 import numpy as np
 from scipy.optimize import linprog
 
-__all__ = ["check_blocks", "block_matrix", "block_design", "redundant_rows",
-           "blocked_feasible", "REDUNDANCY_TOLERANCE"]
+__all__ = ["check_blocks", "block_matrix", "block_design", "block_smpc_design",
+           "redundant_rows", "blocked_feasible", "REDUNDANCY_TOLERANCE"]
 
 #: A row goes only if its maximum is below its right-hand side by this share of the row's
 #: range over the box (the safe side of the LP's tolerances).
@@ -164,6 +165,14 @@ def blocked_feasible(loop, dx: np.ndarray) -> bool:
     return bool(res.status == 0)
 
 
+def _info_with(info, **changes):
+    """``info`` with some fields changed: a record (:class:`~smpc_autopilot.loop_design.
+    LoopDesignInfo`) replaced, a plain mapping (a test's stand-in) copied."""
+    if dataclasses.is_dataclass(info):
+        return dataclasses.replace(info, **changes)
+    return {**dict(info if isinstance(info, Mapping) else {}), **changes}
+
+
 def _corners(half: np.ndarray):
     n = len(half)
     for k in range(2 ** n):
@@ -174,7 +183,7 @@ def _certified(loop) -> bool:
     """The design's recursive-feasibility argument redone for the blocked QP: feasible at
     every corner of the first-step target box C (its D_R rows land every step in C, and the
     QP's feasible set of dx is convex)."""
-    c = float(loop.info.get("first_step_set_scale", 0.0))
+    c = float(loop.info.get("first_step_set_scale") or 0.0)
     if c <= 0.0:
         return False
     return all(blocked_feasible(loop, x) for x in _corners(c * np.asarray(loop.state_box)))
@@ -198,8 +207,7 @@ def block_design(loop, blocks, reduce: bool = True, du_box=None):
     """
     blocks = check_blocks(blocks, loop.horizon_steps)
     n, m = loop.n, loop.m
-    info = dict(loop.info)
-    info["input_blocks"] = list(blocks)
+    info = _info_with(loop.info, input_blocks=list(blocks))
     if all(b == 1 for b in blocks):
         # M = I: the design itself (the same arrays, the same QP)
         return dataclasses.replace(loop, info=info)
@@ -221,14 +229,22 @@ def block_design(loop, blocks, reduce: bool = True, du_box=None):
             G_u=None if blocked.G_u is None else blocked.G_u[keep])
         kinds = kinds[keep]
     counts = {k: {"before": c["before"], "after": int(np.sum(kinds == k))}
-              for k, c in info.get("counts_by_kind", {}).items()}
-    info.update({
-        "decisions": int(M.shape[1]),
-        "rows_before_blocking_reduction": int(rows_before),
-        "constraints_after_reduction": int(len(blocked.h)), "counts_by_kind": counts,
-        "row_kinds": kinds.tolist(),
-        "feasible_at_trim": blocked_feasible(blocked, np.zeros(n)),
-    })
-    info["recursive_feasibility_certified"] = (bool(info.get("recursive_feasibility_certified"))
-                                               and _certified(blocked))
+              for k, c in (info.get("counts_by_kind") or {}).items()}
+    certified = bool(info.get("recursive_feasibility_certified")) and _certified(blocked)
+    info = _info_with(info, rows_before_blocking_reduction=int(rows_before),
+                      constraints_after_reduction=int(len(blocked.h)), counts_by_kind=counts,
+                      row_kinds=kinds.tolist(),
+                      feasible_at_trim=blocked_feasible(blocked, np.zeros(n)),
+                      recursive_feasibility_certified=certified)
     return dataclasses.replace(blocked, info=info)
+
+
+def block_smpc_design(design, settings, cache_path, key):
+    """Both loops of an unblocked :class:`~smpc_autopilot.loop_design.SMPCDesign` blocked by
+    ``settings.input_blocks`` (:func:`block_design`), as the design of ``settings`` stored at
+    ``cache_path`` under ``key`` (:func:`smpc_autopilot.design.design_smpc` caches it)."""
+    blocks = settings.input_blocks
+    return dataclasses.replace(design, settings=settings, cache_path=cache_path,
+                               cache_hit=False, key=key,
+                               longitudinal=block_design(design.longitudinal, blocks),
+                               lateral=block_design(design.lateral, blocks))

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .blocking import block_smpc_design
 from .constraint_rows import (ConstraintRows, RowTally, add_first_step_rows, add_sampled_rows,
                               final_rows, input_sign_row)
 from .cost import expected_cost_matrix, expected_lyapunov, lyapunov_residuals
@@ -202,6 +203,11 @@ def design_smpc(settings: SMPCSettings | None = None, models_provider=None,
     path = Path(cache_dir if cache_dir is not None else default_cache_dir()) / f"{key}.npz"
     if use_cache and path.exists():
         return load_design(path, settings, key)
+    if settings.input_blocks:  # the unblocked design (cached too), then move blocking
+        design = block_smpc_design(design_smpc(settings.replace(input_blocks=()), provider,
+                                               cache_dir, use_cache), settings, path, key)
+        save_design(path, design)
+        return design
     t0 = time.perf_counter()
     if models is None:
         models = build_uncertain_models(provider, settings.uncertainty_fraction,

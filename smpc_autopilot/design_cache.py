@@ -32,7 +32,7 @@ __all__ = ["OFFLINE_MODULES", "DESIGN_ARRAYS", "default_cache_dir", "source_hash
 OFFLINE_MODULES = ("settings.py", "uncertainty.py", "gain.py", "cost.py", "sampling.py",
                    "tightening.py", "reduction.py", "design.py", "trim_schedule.py",
                    "loop_design.py", "loop_problem.py", "constraint_rows.py", "feasibility.py",
-                   "design_cache.py")
+                   "design_cache.py", "blocking.py")
 #: The arrays of a :class:`LoopDesign` the cache stores.
 DESIGN_ARRAYS = ("K", "P", "P_expected", "S", "G_v", "G_t", "G_x", "G_ax", "h", "v_lo", "v_hi",
                  "dx_domain", "x_trim", "u_trim", "u_min", "u_max", "state_box",

@@ -91,6 +91,10 @@ class LoopDesignInfo(_FieldMapping):
         Scale c of the first-step set C = {|dx| <= c box}.
     recursive_feasibility_certified : bool
     P_minus_P_expected_min_eig : float
+    input_blocks : list of int
+        The move blocking of v (:mod:`smpc_autopilot.blocking`); None: unblocked.
+    rows_before_blocking_reduction : int
+        Rows of the blocked QP before the rows redundant in the blocked space were removed.
     """
 
     samples_per_constraint: int
@@ -115,6 +119,8 @@ class LoopDesignInfo(_FieldMapping):
     first_step_set_scale: float | None = None
     recursive_feasibility_certified: bool | None = None
     P_minus_P_expected_min_eig: float | None = None
+    input_blocks: list | None = None
+    rows_before_blocking_reduction: int | None = None
 
 
 @dataclass(frozen=True, eq=True)

@@ -113,6 +113,22 @@ def test_bad_blocks_are_one_line_errors(small_design, blocks, words):
         check_blocks(blocks, 4)
 
 
+def test_design_smpc_blocks_and_caches(small_design, small_settings, tmp_path):
+    from smpc_autopilot.design import design_smpc
+    from tests.smpc_autopilot.synthetic_models import synthetic_linearize
+
+    settings = small_settings.replace(input_blocks=(1, 3))
+    first = design_smpc(settings, models_provider=synthetic_linearize, cache_dir=tmp_path)
+    again = design_smpc(settings, models_provider=synthetic_linearize, cache_dir=tmp_path)
+    assert not first.cache_hit and again.cache_hit and first.key != small_design.key
+    for loop, base in zip(_loops(again), _loops(small_design)):
+        expected = block_design(base, (1, 3))
+        for name in ARRAYS:
+            assert np.array_equal(getattr(loop, name), getattr(expected, name)), name
+        assert loop.info.input_blocks == [1, 3]
+        assert loop.info.row_kinds == expected.info.row_kinds
+
+
 def test_input_blocks_setting():
     assert SMPCSettings().input_blocks == ()
     assert SMPCSettings(input_blocks=[1, 3, 11]).input_blocks == (1, 3, 11)
