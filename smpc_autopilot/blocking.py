@@ -41,7 +41,11 @@ goes; rows are tested one after another against the rows still kept, so two rows
 each other never both go. The lifted s only enlarges the LP's feasible set (s = |dx| is one
 of its points), so the test is conservative. The hard QP's feasible set, hence its solution,
 is unchanged for every dx in the domain and every du in its box. The first-step input rows
-are always kept (the soft QP keeps them hard).
+are always kept (the soft QP keeps them hard). The fallbacks are not covered: the
+exact-penalty soft QP (:class:`~smpc_autopilot.qp.SoftLoopQP`, used outside the domain or
+when the hard QP is infeasible) relaxes the rows that implied a removed one, so it no longer
+penalises that row, and its solution can differ from the unreduced design's (as for the
+design's own final reduction).
 """
 
 from __future__ import annotations
