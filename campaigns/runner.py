@@ -106,8 +106,8 @@ def execute_run(settings: CampaignSettings, spec: RunSpec,
         flight = sil.fly(settings, spec, observer=observer, navigator=navigator,
                          autopilot=autopilot)
     except sil.FlightFailed as failed:  # the loop's error, with what was flown before it
-        return _failed_outcome(settings, spec, failed.__cause__, start, failed.partial_log,
-                               failed.loop_steps)
+        return _failed_outcome(settings, spec, failed.__cause__ or failed, start,
+                               failed.partial_log, failed.loop_steps)
     except Exception as exc:  # noqa: BLE001 - a run's failure must not stop the campaign
         return _failed_outcome(settings, spec, exc, start)  # before the loop: nothing flown
     finally:
@@ -134,9 +134,9 @@ def _failed_outcome(settings: CampaignSettings, spec: RunSpec, error: BaseExcept
     wall = time.perf_counter() - start
     metrics = (compute_metrics(partial, *_heading_yardsticks(settings, spec))
                if partial is not None and len(partial) else None)
-    frame = traceback.extract_tb(error.__traceback__)[-1]
-    reason = (f"{type(error).__name__}: {error} "
-              f"({Path(frame.filename).name}:{frame.lineno})")
+    frames = traceback.extract_tb(error.__traceback__)
+    where = f" ({Path(frames[-1].filename).name}:{frames[-1].lineno})" if frames else ""
+    reason = f"{type(error).__name__}: {error}{where}"
     extra = {"loop_steps": loop_steps}
     return RunOutcome(RunRecord(spec, FAILED, reason, wall, metrics, extra), partial)
 

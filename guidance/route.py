@@ -31,6 +31,7 @@ from itertools import pairwise
 
 from guidance.angles import wrap_pi
 from guidance.cross_track import Leg
+from guidance.references import Phase
 from guidance.settings import LEG_TOLERANCE_M
 
 __all__ = ["Route", "OnRoute", "points_of"]
@@ -141,9 +142,27 @@ def _check_lengths(points, pairs, proximity_radius_m: float) -> None:
 
 class OnRoute:
     """The route's points, legs and loop flag, read through a guidance's ``route``
-    attribute (a :class:`Route`): shared by the waypoint guidance and the path follower."""
+    attribute (a :class:`Route`), and where the guidance is on it (its ``_target`` waypoint
+    and ``_phase``): shared by the waypoint guidance and the path follower."""
 
     route: Route
+    _target: int
+    _phase: Phase
+
+    @property
+    def target(self) -> int:
+        """Index of the waypoint flown to (the last one once the mission is done)."""
+        return self._target
+
+    @property
+    def phase(self) -> Phase:
+        """Current phase."""
+        return self._phase
+
+    @property
+    def done(self) -> bool:
+        """True once the last waypoint has been reached (never when looping)."""
+        return self._phase is Phase.DONE
 
     @property
     def points(self) -> tuple[tuple[float, float, float], ...]:

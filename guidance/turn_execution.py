@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 
 from guidance.angles import wrap_pi
-from guidance.turns import DONE_RAD
+from guidance.turns import DONE_RAD, TurnPlan
 
 __all__ = ["REVISE_RAD", "PathOffset", "TurnExecution"]
 

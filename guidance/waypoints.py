@@ -162,16 +162,6 @@ class WaypointGuidance(OnRoute):
         self.reach_events: list[ReachEvent] = []
 
     @property
-    def phase(self) -> Phase:
-        """Current phase."""
-        return self._phase
-
-    @property
-    def done(self) -> bool:
-        """True once the last waypoint has been reached (never when looping)."""
-        return self._phase is Phase.DONE
-
-    @property
     def wind_estimate_mps(self) -> tuple[float, float]:
         """Filtered wind estimate ``(north, east)``, m/s (zero without wind correction)."""
         return self._wind_north, self._wind_east
@@ -181,11 +171,6 @@ class WaypointGuidance(OnRoute):
         """The lead turns' delays learnt so far, s, by turn angle (45, 90, 135 deg); a class
         not in it is flown with ``lead_delay_s``."""
         return self.lead_turns.delays_s
-
-    @property
-    def target(self) -> int:
-        """Index of the waypoint flown to (the last one once the mission is done)."""
-        return self._target
 
     @property
     def turn_plan(self) -> TurnPlan | None:

@@ -7,7 +7,7 @@ With the policy ``u_l = K dx_l + v_l`` over T steps, blocks of lengths ``(L_1, .
 
 with ``M`` (T m x B m) the 0/1 block-repetition matrix, per input (``M = Mb kron I_m``). The
 prediction keeps its T steps (the paper's 1.5 s); only the free decisions shrink from T m
-to B m. The loop design's arrays (:class:`~smpc_autopilot.design.LoopDesign`) become
+to B m. The loop design's arrays (:class:`~smpc_autopilot.loop_design.LoopDesign`) become
 
     S    -> blkdiag(I, M)' S blkdiag(I, M)       (the expected cost of z = [dx; M vtilde])
     G_v  -> G_v M,    G_t -> G_t M,              (G_x, G_ax, G_u, h unchanged)
@@ -56,8 +56,10 @@ from collections.abc import Mapping
 import numpy as np
 from scipy.optimize import linprog
 
+from .feasibility import box_corners, qp_feasible
+
 __all__ = ["check_blocks", "block_matrix", "block_design", "block_smpc_design",
-           "redundant_rows", "blocked_feasible", "REDUNDANCY_TOLERANCE"]
+           "redundant_rows", "REDUNDANCY_TOLERANCE"]
 
 #: A row goes only if its maximum is below its right-hand side by this share of the row's
 #: range over the box (the safe side of the LP's tolerances).
@@ -156,19 +158,6 @@ def redundant_rows(loop, du_box=None, protect=None, tol: float = REDUNDANCY_TOLE
     return np.flatnonzero(kept)
 
 
-def blocked_feasible(loop, dx: np.ndarray) -> bool:
-    """Whether the loop's hard QP has a feasible point at ``dx`` (trim offset 0), an LP in
-    (v, t)."""
-    nv = loop.G_v.shape[1]
-    A = np.vstack([np.hstack([loop.G_v, loop.G_t]),
-                   np.hstack([np.eye(nv), -np.eye(nv)]),
-                   np.hstack([-np.eye(nv), -np.eye(nv)])])
-    b = np.concatenate([loop.rhs(dx), np.zeros(2 * nv)])
-    bounds = [(lo, hi) for lo, hi in zip(loop.v_lo, loop.v_hi)] + [(0, None)] * nv
-    res = linprog(np.zeros(2 * nv), A_ub=A, b_ub=b, bounds=bounds, method="highs")
-    return bool(res.status == 0)
-
-
 def _info_with(info, **changes):
     """``info`` with some fields changed: a record (:class:`~smpc_autopilot.loop_design.
     LoopDesignInfo`) replaced, a plain mapping (a test's stand-in) copied."""
@@ -177,10 +166,9 @@ def _info_with(info, **changes):
     return {**dict(info if isinstance(info, Mapping) else {}), **changes}
 
 
-def _corners(half: np.ndarray):
-    n = len(half)
-    for k in range(2 ** n):
-        yield np.array([1.0 if (k >> i) & 1 else -1.0 for i in range(n)]) * half
+def _feasible(loop, dx: np.ndarray) -> bool:
+    """Whether the loop's hard QP has a feasible point at ``dx`` (trim offset 0)."""
+    return qp_feasible(loop.G_v, loop.G_t, loop.rhs(dx), loop.v_lo, loop.v_hi)
 
 
 def _certified(loop) -> bool:
@@ -190,11 +178,11 @@ def _certified(loop) -> bool:
     c = float(loop.info.get("first_step_set_scale") or 0.0)
     if c <= 0.0:
         return False
-    return all(blocked_feasible(loop, x) for x in _corners(c * np.asarray(loop.state_box)))
+    return all(_feasible(loop, x) for x in box_corners(c * np.asarray(loop.state_box)))
 
 
 def block_design(loop, blocks, reduce: bool = True, du_box=None):
-    """The loop design (a :class:`~smpc_autopilot.design.LoopDesign`, or one of the same
+    """The loop design (a :class:`~smpc_autopilot.loop_design.LoopDesign`, or one of the same
     fields) with v blocked by ``blocks`` (module docstring), of the same type.
 
     Parameters
@@ -238,7 +226,7 @@ def block_design(loop, blocks, reduce: bool = True, du_box=None):
     info = _info_with(info, rows_before_blocking_reduction=int(rows_before),
                       constraints_after_reduction=int(len(blocked.h)), counts_by_kind=counts,
                       row_kinds=kinds.tolist(),
-                      feasible_at_trim=blocked_feasible(blocked, np.zeros(n)),
+                      feasible_at_trim=_feasible(blocked, np.zeros(n)),
                       recursive_feasibility_certified=certified)
     return dataclasses.replace(blocked, info=info)
 

@@ -235,12 +235,12 @@ def reference_v(data: LoopCData, dx: np.ndarray, du_trim: np.ndarray) -> np.ndar
 # ----------------------------------------------------------------------------- C text
 def _floats(a: np.ndarray) -> str:
     flat = np.asarray(a, dtype=np.float32).ravel()
-    items = [_float_literal(v) for v in flat]
+    items = [float_literal(v) for v in flat]
     lines = [", ".join(items[i:i + 8]) for i in range(0, len(items), 8)]
     return "{\n  " + ",\n  ".join(lines) + "\n}" if items else "{ 0.0f }"
 
 
-def _float_literal(v) -> str:
+def float_literal(v) -> str:
     if not np.isfinite(v):
         raise ValueError("a generated matrix has a non-finite entry")
     text = f"{float(v):.9g}"

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .codegen import DATA_NAME, LOOP_NAMES, SOURCE_NAME, _float_literal
+from .codegen import DATA_NAME, LOOP_NAMES, SOURCE_NAME, float_literal
 
 __all__ = ["FlightSteps", "KIND_CODES", "python_steps", "HostStep", "build_host",
            "host_steps", "avr_toolchain", "avr_sizes", "simavr_cycles", "SimavrResult",
@@ -280,7 +280,7 @@ def simavr_cycles(src_dir: str | Path, steps: FlightSteps, first: int, count: in
     lat_rows = np.hstack([T["x"][sl], T["r"][sl], T["u_trim"][sl]])
 
     def table(name, rows):
-        body = ",\n".join("{" + ", ".join(_float_literal(v) for v in row) + "}" for row in rows)
+        body = ",\n".join("{" + ", ".join(float_literal(v) for v in row) + "}" for row in rows)
         return f"static const __memx float {name}[N_STEPS][{rows.shape[1]}] = {{\n{body}\n}};\n"
 
     n = len(long_rows)

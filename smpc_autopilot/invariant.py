@@ -286,7 +286,7 @@ def switching_maximal_rpi(loop, K, box, max_steps: int = 50) -> InvariantSet:
     """The maximal RPI set of ``u = K dx`` under the loop's grid models switching at every
     step and its design noise, inside the state box ``|dx| <= box`` and the input limits
     ``u_min - u_trim <= K dx <= u_max - u_trim`` (:func:`maximal_rpi`). ``loop`` is a
-    :class:`~smpc_autopilot.design.LoopDesign` (``A_grid, B_grid, u_min, u_max, u_trim`` and
+    :class:`~smpc_autopilot.loop_design.LoopDesign` (``A_grid, B_grid, u_min, u_max, u_trim`` and
     ``info["noise_halfwidth_used"]``); ``box`` may differ from its own (how large a box a
     gain could certify)."""
     K = np.asarray(K, float)

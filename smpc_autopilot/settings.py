@@ -217,15 +217,15 @@ class SMPCSettings:
         self._check_input_blocks()
 
     def _check_input_blocks(self) -> None:
+        from .blocking import check_blocks  # the one checker; empty: unblocked
+
         try:
-            blocks = tuple(self.input_blocks)
-        except TypeError:
-            raise SettingsError("input_blocks: expected a list of positive integers") from None
-        if any(isinstance(b, bool) or not isinstance(b, int) or b < 1 for b in blocks):
-            raise SettingsError(f"input_blocks: expected positive integers, got {list(blocks)!r}")
-        if blocks and sum(blocks) != self.horizon_steps:
-            raise SettingsError(f"input_blocks: the block lengths {list(blocks)} sum to "
-                                f"{sum(blocks)}, not to horizon_steps = {self.horizon_steps}")
+            blocks = (check_blocks(self.input_blocks, self.horizon_steps)
+                      if len(tuple(self.input_blocks)) else ())
+        except (TypeError, ValueError) as exc:
+            message = str(exc) if isinstance(exc, ValueError) else \
+                "input_blocks: expected a list of positive integers"
+            raise SettingsError(message) from None
         object.__setattr__(self, "input_blocks", blocks)
 
     # ------------------------------------------------------------------ helpers

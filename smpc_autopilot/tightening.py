@@ -130,7 +130,7 @@ def first_step_robust_rows(model: UncertainModel, K: np.ndarray, spec: Constrain
 
     i.e. H (A_cl,g dx + B_g v_0) <= scale * box - d with H = [I; -I]. The target set
     C = {|dx| <= scale * box} is chosen by the design so that the whole QP is feasible on
-    C (:func:`smpc_autopilot.design.certify_first_step_set`): then every feasible step lands
+    C (:func:`smpc_autopilot.feasibility.certify_first_step_set`): then every feasible step lands
     in C and the next QP is feasible again (recursive feasibility). Because A(q), B(q) lie in
     the convex hull of the grid models and the rows are affine in (A, B), they hold for every
     q in the box. Returns (A, b) with A z <= b.

@@ -64,9 +64,11 @@ def private_imports(path: Path) -> list[str]:
     """``module._name`` for each private name ``path`` imports from a project module."""
     found = []
     for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.ImportFrom) and not node.level and node.module \
-                and node.module.split(".")[0] in PACKAGES:
-            found += [f"{node.module}.{a.name}" for a in node.names
+        if not isinstance(node, ast.ImportFrom):
+            continue
+        module = "." * node.level + (node.module or "")
+        if node.level or module.split(".")[0] in PACKAGES:
+            found += [f"{module}.{a.name}" for a in node.names
                       if a.name.startswith("_") and not a.name.startswith("__")]
     return found
 
@@ -97,10 +99,11 @@ def test_the_checks_can_fail(tmp_path):
     body = "\n".join(f"    x{i} = {i}" for i in range(MAX_FUNCTION_LINES))
     params = ", ".join(f"a{i}" for i in range(MAX_PARAMETERS + 1))
     src = tmp_path / "m.py"
-    src.write_text(f"from guidance.x import _hidden\n\ndef wide({params}):\n    pass\n\n"
+    src.write_text(f"from guidance.x import _hidden\nfrom .y import _near\n\n"
+                   f"def wide({params}):\n    pass\n\n"
                    f"def long(self):\n{body}\n\n{HOT_PATH_MARK} a figure\ndef hot({params}):\n"
                    "    pass\n")
     found = oversized_functions(src)
-    assert found == [f"wide (line 3): {MAX_PARAMETERS + 1} parameters",
-                     f"long (line 6): {MAX_FUNCTION_LINES + 1} lines"]
-    assert private_imports(src) == ["guidance.x._hidden"]
+    assert found == [f"wide (line 4): {MAX_PARAMETERS + 1} parameters",
+                     f"long (line 7): {MAX_FUNCTION_LINES + 1} lines"]
+    assert private_imports(src) == ["guidance.x._hidden", ".y._near"]

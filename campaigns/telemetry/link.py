@@ -39,18 +39,10 @@ from campaigns.telemetry.mission_protocol import MissionProtocol
 from campaigns.telemetry.parameter_protocol import ParameterProtocol
 from campaigns.telemetry.parameters import ParameterTable
 from campaigns.telemetry.streams import TelemetrySample, TelemetryStreams
-from campaigns.telemetry.transport import (
-    COMPONENT_ID,
-    LISTENING_SCHEMES,
-    SYSTEM_ID,
-    LinkBroken,
-    Transport,
-    peer_of,
-    url_for_run,
-)
+from campaigns.telemetry.transport import COMPONENT_ID, SYSTEM_ID, LinkBroken, Transport, peer_of
 from guidance.settings import GuidanceSettings
 
-__all__ = ["COMPONENT_ID", "LISTENING_SCHEMES", "SYSTEM_ID", "VehicleLink", "url_for_run"]
+__all__ = ["VehicleLink"]
 
 #: The same refusal is said once in this long, s.
 _REFUSAL_REPEAT_S = 5.0

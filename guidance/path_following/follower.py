@@ -202,21 +202,6 @@ class PathFollowingGuidance(OnRoute):
         # inside its acceptance already: reached at the next update
 
     @property
-    def target(self) -> int:
-        """Index of the waypoint flown to (the last one once the mission is done)."""
-        return self._target
-
-    @property
-    def phase(self) -> Phase:
-        """Current phase."""
-        return self._phase
-
-    @property
-    def done(self) -> bool:
-        """True once the last waypoint has been reached (never when looping)."""
-        return self._phase is Phase.DONE
-
-    @property
     def wind_estimate_mps(self) -> tuple[float, float]:
         """Filtered wind estimate ``(north, east)``, m/s."""
         return self._wind_north, self._wind_east

@@ -43,7 +43,7 @@ __all__ = ["QPData", "LoopQP"]
 
 @dataclass(frozen=True)
 class QPData:
-    """The arrays a :class:`LoopQP` is built from (a :class:`~smpc_autopilot.design.LoopDesign`
+    """The arrays a :class:`LoopQP` is built from (a :class:`~smpc_autopilot.loop_design.LoopDesign`
     has the same names). ``c_const`` is a constant linear cost on the decision (zero for the
     hard QP) and ``abs_count`` the number of leading decisions whose |.| the ``G_t`` columns
     bound (all of v for a design)."""
@@ -62,7 +62,7 @@ class QPData:
 
 
 class LoopQP:
-    """QP data of one loop (from a :class:`~smpc_autopilot.design.LoopDesign`-like object with
+    """QP data of one loop (from a :class:`~smpc_autopilot.loop_design.LoopDesign`-like object with
     ``S, G_v, G_t, G_x, G_ax, h, v_lo, v_hi``) plus a backend.
 
     ``unconstrained_check`` (default True) returns the unconstrained optimum without calling

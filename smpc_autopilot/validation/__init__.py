@@ -5,7 +5,7 @@ trajectory of one loop (:func:`simulate_loop`) and the guarantee check of both l
 from .binomial import clopper_pearson, clopper_pearson_upper
 from .closed_loop import ClosedLoopResult, ClosedLoopSettings, simulate_loop
 from .linear_check import linear_monte_carlo
-from .linear_check_notes import linear_check_notes
+from .notes import linear_check_notes
 from .linear_check_settings import PREMISES, LinearCheckError, LinearCheckSettings
 from .linear_plant import deviation_names, grid_points_per_axis, model_at
 

@@ -18,7 +18,7 @@ from functools import reduce
 import numpy as np
 
 from .binomial import clopper_pearson_upper
-from .linear_check_notes import linear_check_notes
+from .notes import linear_check_notes
 from .linear_check_runs import ChunkCounts, PremiseCounts, run_chunk
 from .linear_check_settings import PREMISES, LinearCheckError, LinearCheckSettings
 from .linear_plant import deviation_names
