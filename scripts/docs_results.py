@@ -171,14 +171,7 @@ def _campaign_tables(folders: list[Path], regenerate: str, commit_now: str) -> l
 
 
 def _linear_table(path: Path, regenerate: str, commit_now: str) -> list[str]:
-    try:
-        result = json.loads(path.read_text())
-    except OSError as exc:
-        raise UsageError(f"{path}: cannot read ({exc.strerror})") from None
-    except json.JSONDecodeError as exc:
-        raise UsageError(f"{path}: not JSON ({exc})") from None
-    if not all(k in result for k in ("iid", "fixed")):
-        raise UsageError(f"{path}: not the JSON of scripts/validate_smpc.py")
+    result = guarantee_table.load_linear_check(path)
     given = result.get("settings") or {}
     words = ["python", "scripts/validate_smpc.py"]
     for key, flag in (("runs", "--runs"), ("steps", "--steps"), ("seed", "--seed"),

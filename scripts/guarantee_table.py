@@ -50,6 +50,19 @@ def load(folder: Path) -> dict:
         raise UsageError(str(exc)) from None
 
 
+def load_linear_check(path: Path) -> dict:
+    """The JSON of ``scripts/validate_smpc.py --json`` at ``path``, or UsageError (one line)."""
+    try:
+        result = json.loads(path.read_text())
+    except OSError as exc:
+        raise UsageError(f"{path}: cannot read ({exc.strerror})") from None
+    except json.JSONDecodeError as exc:
+        raise UsageError(f"{path}: not JSON ({exc})") from None
+    if not all(k in result for k in ("iid", "fixed")):
+        raise UsageError(f"{path}: not the JSON of scripts/validate_smpc.py")
+    return result
+
+
 def campaign_tables(results: list[dict]) -> str:
     """States as rows, campaigns as columns; then the splits of the states seen outside."""
     names = list(results[0]["states"])
@@ -129,14 +142,7 @@ def main(argv=None) -> int:
         results = [load(folder) for folder in args.folders]
         linear = None
         if args.validate is not None:
-            try:
-                linear = json.loads(args.validate.read_text())
-            except OSError as exc:
-                raise UsageError(f"{args.validate}: cannot read ({exc.strerror})") from None
-            except json.JSONDecodeError as exc:
-                raise UsageError(f"{args.validate}: not JSON ({exc})") from None
-            if not all(k in linear for k in ("iid", "fixed")):
-                raise UsageError(f"{args.validate}: not the JSON of scripts/validate_smpc.py")
+            linear = load_linear_check(args.validate)
     except UsageError as exc:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
