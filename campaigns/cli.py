@@ -4,13 +4,14 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 import time
 from pathlib import Path
 
 __all__ = ["OneLineParser", "RaisingParser", "UsageError", "output_folder", "positive_float",
-           "scale_factor", "fail"]
+           "scale_factor", "fail", "read_json"]
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -71,3 +72,15 @@ def output_folder(given: str | None, stem: str) -> Path:
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out}: exists and is not a folder")
     return out
+
+
+def read_json(path: str | Path):
+    """The JSON document at ``path``, or :class:`UsageError` with one line naming the file and
+    why (cannot read, not JSON)."""
+    path = Path(path)
+    try:
+        return json.loads(path.read_text())
+    except OSError as exc:
+        raise UsageError(f"{path}: cannot read ({exc.strerror})") from None
+    except json.JSONDecodeError as exc:
+        raise UsageError(f"{path}: not JSON ({exc})") from None

@@ -37,7 +37,7 @@ from pathlib import Path
 import campaign_table
 import guarantee_table
 import guidance_table
-from campaigns.cli import RaisingParser, UsageError
+from campaigns.cli import RaisingParser, UsageError, read_json
 
 __all__ = ["BEGIN", "END", "HEADER_PREFIX", "benchmark_command", "campaign_command",
            "results_block", "speed_block", "replace_block", "main"]
@@ -332,12 +332,7 @@ def benchmark_command(bench: dict) -> str:
 
 def speed_block(path: Path, regenerate: str, commit_now: str) -> str:
     """The generated block of ``docs/speed.md`` from ``scripts/benchmark.py --json``."""
-    try:
-        bench = json.loads(path.read_text())
-    except OSError as exc:
-        raise UsageError(f"{path}: cannot read ({exc.strerror})") from None
-    except json.JSONDecodeError as exc:
-        raise UsageError(f"{path}: not JSON ({exc})") from None
+    bench = read_json(path)
     if not isinstance(bench, dict) or "machine" not in bench:
         raise UsageError(f"{path}: not the JSON of scripts/benchmark.py --json")
     sil = bench.get("sil") or {}

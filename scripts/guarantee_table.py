@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 
-from campaigns.cli import RaisingParser, UsageError
+from campaigns.cli import RaisingParser, UsageError, read_json
 from campaigns.tables import markdown_header, markdown_row, percent
 
 PROG = "guarantee_table"
@@ -52,12 +52,7 @@ def load(folder: Path) -> dict:
 
 def load_linear_check(path: Path) -> dict:
     """The JSON of ``scripts/validate_smpc.py --json`` at ``path``, or UsageError (one line)."""
-    try:
-        result = json.loads(path.read_text())
-    except OSError as exc:
-        raise UsageError(f"{path}: cannot read ({exc.strerror})") from None
-    except json.JSONDecodeError as exc:
-        raise UsageError(f"{path}: not JSON ({exc})") from None
+    result = read_json(path)
     if not all(k in result for k in ("iid", "fixed")):
         raise UsageError(f"{path}: not the JSON of scripts/validate_smpc.py")
     return result

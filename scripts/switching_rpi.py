@@ -33,7 +33,7 @@ import sys
 import time
 from pathlib import Path
 
-from campaigns.cli import RaisingParser, UsageError
+from campaigns.cli import RaisingParser, UsageError, read_json
 
 PROG = "switching_rpi"
 
@@ -85,13 +85,9 @@ def main(argv=None) -> int:
             raise UsageError("--lmi-gain designs K: it takes no --gain-json")
         best_k = None
         if args.gain_json is not None:
+            record = read_json(args.gain_json)
             try:
-                record = json.loads(args.gain_json.read_text())
                 best_k = record[args.loop]["terminal_rpi"]["gain_search"]["best_K"]
-            except OSError as exc:
-                raise UsageError(f"{args.gain_json}: cannot read ({exc.strerror})") from None
-            except json.JSONDecodeError as exc:
-                raise UsageError(f"{args.gain_json}: not JSON ({exc})") from None
             except (KeyError, TypeError):
                 raise UsageError(f"{args.gain_json}: no {args.loop}.terminal_rpi.gain_search."
                                  "best_K (run design_smpc.py with --search-gain N --json)"
