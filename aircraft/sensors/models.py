@@ -105,10 +105,26 @@ class Imu:
         return np.clip(gyro, -limit_w, limit_w), np.clip(accel, -limit_f, limit_f)
 
     def increments(self, gyro: np.ndarray, accel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Delta angle (rad) and delta velocity (m/s) of a block of samples: the readings
-        summed times the sample period (rectangular integration, as the autopilots' IMU
-        drivers accumulate them)."""
-        return (np.sum(gyro, axis=0) * self.dt_s, np.sum(accel, axis=0) * self.dt_s)
+        """Delta angle (rad) and delta velocity (m/s) of a block of samples, both in the
+        body frame at the block's start, with the first-order coning and rotation
+        corrections that PX4's IMU down-sampler applies:
+
+        .. math::
+
+            \\Delta\\theta = \\sum_k d\\theta_k + \\tfrac12 \\sum_k \\theta_{k-1} \\times d\\theta_k,
+            \\qquad
+            \\Delta v = \\sum_k d v_k + \\sum_k (\\theta_{k-1} + \\tfrac12 d\\theta_k) \\times d v_k,
+
+        with ``d theta_k = omega_k dt``, ``d v_k = f_k dt`` and ``theta_{k-1}`` the angle
+        accumulated before sample k. Summing the body-frame samples alone (rectangular
+        integration) leaves an error of about half the block's rotation times its delta
+        velocity: 0.5 m/s^2 of specific force in a roll at 1 rad/s over 0.1 s."""
+        d_theta = np.asarray(gyro, float) * self.dt_s
+        d_v = np.asarray(accel, float) * self.dt_s
+        before = np.cumsum(d_theta, axis=0) - d_theta
+        delta_angle = d_theta.sum(axis=0) + 0.5 * np.cross(before, d_theta).sum(axis=0)
+        delta_velocity = d_v.sum(axis=0) + np.cross(before + 0.5 * d_theta, d_v).sum(axis=0)
+        return delta_angle, delta_velocity
 
 
 class Gps:
@@ -138,12 +154,23 @@ class Gps:
             return None
         # fixes on the multiples of the period: the next one after this instant
         self._next_fix_s = (math.floor(time_s / self.period_s + 1e-9) + 1) * self.period_s
-        wanted = time_s - self.params.latency_s
-        stamp, pos, vel = min(self._history, key=lambda h: abs(h[0] - wanted))
+        pos, vel = self._truth_at(time_s - self.params.latency_s)
         p = self.params
         sigma_pos = np.array([p.horizontal_sigma_m, p.horizontal_sigma_m, p.vertical_sigma_m])
         return (pos + self.rng.standard_normal(3) * sigma_pos,
                 vel + self.rng.standard_normal(3) * p.velocity_sigma_mps)
+
+    def _truth_at(self, wanted_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """The truth at ``wanted_s``, interpolated linearly between the stored instants
+        around it (the plant's truth arrives once a 0.1 s block; the latency is 0.12 s)."""
+        history = self._history
+        if wanted_s <= history[0][0]:
+            return history[0][1], history[0][2]
+        for (t0, p0, v0), (t1, p1, v1) in zip(history, list(history)[1:]):
+            if t0 <= wanted_s <= t1:
+                a = (wanted_s - t0) / (t1 - t0) if t1 > t0 else 0.0
+                return p0 + a * (p1 - p0), v0 + a * (v1 - v0)
+        return history[-1][1], history[-1][2]
 
 
 class Barometer:

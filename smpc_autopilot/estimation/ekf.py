@@ -73,24 +73,27 @@ class EKFSettings:
     """Noise of the filter's models (1-sigma) and the GPS latency its fixes are carried
     forward by. PX4 EKF2's defaults are the starting point (``EKF2_GYR_B_NOISE`` 0.001
     rad/s^2, ``EKF2_ACC_B_NOISE`` 0.003 m/s^3, ``EKF2_GPS_V_NOISE`` 0.3 m/s,
-    ``EKF2_BARO_NOISE`` 3.5 m); the increments' noise (EKF2: 0.015 rad/s, 0.35 m/s^2), the
-    GPS (EKF2: 0.5 m, 0.3 m/s), the airspeed (EKF2: 1.4 m/s) and the heading (EKF2: 0.3
-    rad) are set near this aircraft's sensors (:mod:`aircraft.sensors`: 2.5 m CEP, 0.05
-    m/s, 0.13 m/s, 1 deg) with margin for what the filter does not model (scale errors,
-    the GPS latency's carry-forward), tuned on the consistency test's circles
-    (``tests/smpc_autopilot/test_ekf.py``); the barometer's drift is a state of its own.
-    The wind's random walk, 0.02 m/s^2, was chosen on the slowest paddy runs of seed 4242
-    (CTE on straights 1.31 m against 2.09 m at 0.1 m/s^2). The synthetic sideslip's 0.3
-    rad is EKF2's ``EKF2_BETA_NOISE`` default."""
+    ``EKF2_BARO_NOISE`` 3.5 m). The increments' noise (EKF2: 0.015 rad/s, 0.35 m/s^2)
+    covers what the filter does not estimate, the IMU's scale errors (uniform in +-3 %,
+    1.7 % RMS): 1.7 % of 1 g is 0.17 m/s^2, 1.7 % of a 0.2 rad/s turn 0.0035 rad/s; so
+    0.2 m/s^2 and 0.004 rad/s, which put the NEES of eight paddy flights inside its
+    chi-square band (``tests/campaigns/test_sensing.py``). The GPS (EKF2: 0.5 m, 0.3 m/s),
+    the airspeed (EKF2: 1.4 m/s) and the heading (EKF2: 0.3 rad) are set near this
+    aircraft's sensors (:mod:`aircraft.sensors`: 2.5 m CEP, vertical 1.5 x, 0.05 m/s,
+    0.13 m/s, 1 deg) with margin for the GPS latency's carry-forward; the barometer's
+    drift is a state of its own. The wind's random walk, 0.02 m/s^2, was chosen on the
+    slowest paddy runs of seed 4242 (CTE on straights 1.31 m against 2.09 m at 0.1
+    m/s^2). The synthetic sideslip's 0.3 rad is EKF2's ``EKF2_BETA_NOISE`` default."""
 
-    gyro_noise_radps: float = 0.0005
-    accel_noise_mps2: float = 0.03
+    gyro_noise_radps: float = 0.004
+    accel_noise_mps2: float = 0.2
     gyro_bias_noise_radps2: float = 0.001
     accel_bias_noise_mps3: float = 0.003
     wind_noise_mps2: float = 0.02
     baro_offset_noise_mps: float = 0.05
     mag_offset_noise_radps: float = 1e-4
     gps_position_noise_m: float = 2.0
+    gps_vertical_noise_m: float = 3.2
     gps_velocity_noise_mps: float = 0.07
     baro_noise_m: float = 1.0
     airspeed_noise_mps: float = 0.3
@@ -263,7 +266,8 @@ class NavigationEKF:
         H[0:3, POS] = np.eye(3)
         H[3:6, VEL] = np.eye(3)
         residual = np.concatenate([pos - self.p, vel - self.v])
-        noise = np.concatenate([np.full(3, st.gps_position_noise_m ** 2),
+        noise = np.concatenate([[st.gps_position_noise_m ** 2, st.gps_position_noise_m ** 2,
+                                 st.gps_vertical_noise_m ** 2],
                                 np.full(3, st.gps_velocity_noise_mps ** 2)])
         return self._update(residual, H, noise)
 

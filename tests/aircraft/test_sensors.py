@@ -62,13 +62,24 @@ def test_imu_scale_errors_bias_and_range_limits():
         imu.sample(np.zeros((3, 2)), np.zeros((3, 2)))
 
 
-def test_increments_are_the_block_integrals():
+def test_increments_are_the_block_integrals_in_the_start_frame():
+    """A steady roll and yaw at 1 and -0.5 rad/s for 0.1 s: the delta velocity is the
+    integral of the body specific force rotated into the block's start frame, which the
+    plain sum misses by about half the rotation times the delta velocity."""
+    from smpc_autopilot.estimation.ekf import quaternion_to_rotation, rotation_exp
+
     imu = Imu(QUIET_IMU, np.random.default_rng(0), dt_s=0.01)
-    gyro = np.tile([0.1, 0.0, -0.2], (10, 1))
-    accel = np.tile([0.0, 1.0, -9.8], (10, 1))
-    d_angle, d_velocity = imu.increments(gyro, accel)
-    np.testing.assert_allclose(d_angle, [0.01, 0.0, -0.02])
-    np.testing.assert_allclose(d_velocity, [0.0, 0.1, -0.98])
+    rate = np.array([1.0, 0.0, -0.5])
+    force = np.array([0.0, 1.0, -9.8])
+    # the readings at the samples' midpoints, as the plant's truth of each 0.01 s step
+    d_angle, d_velocity = imu.increments(np.tile(rate, (10, 1)), np.tile(force, (10, 1)))
+    np.testing.assert_allclose(d_angle, 0.1 * rate, atol=1e-12)    # no coning on one axis
+    fine = np.linspace(0.0, 0.1, 10001)
+    exact = np.trapezoid([quaternion_to_rotation(rotation_exp(rate * t)) @ force for t in fine],
+                     fine, axis=0)
+    plain_sum = 0.1 * force
+    assert np.max(np.abs(plain_sum - exact)) > 0.04
+    np.testing.assert_allclose(d_velocity, exact, atol=2e-3)
 
 
 def test_gps_reports_at_its_rate_the_truth_of_its_latency_ago():

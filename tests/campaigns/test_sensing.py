@@ -124,3 +124,28 @@ def test_an_estimated_flight_logs_when_its_faults_are_on():
     on = log["sensor_faults_on"]
     t = log["time_s"]
     assert np.all(on[t < 10.0] == 0) and np.all(on[t >= 10.0] == 1)
+
+
+@pytest.mark.slow
+def test_the_filter_is_consistent_on_flights():
+    """Eight 120 s paddy flights of the default sweep with the sensor models: at every 5 s
+    after the first 10 s, the NEES of attitude, velocity and position (9 dof) averaged over
+    the flights lies inside its two-sided 99 % chi-square band, ``chi2(9 M) / M`` for M
+    flights (the Monte Carlo test of Bar-Shalom, Li and Kirubarajan, 2001, section 5.4.2),
+    at 90 % of the instants or more (the band holds 99 % of them for a consistent
+    filter)."""
+    from scipy.stats import chi2
+
+    settings = dataclasses.replace(_settings(sensing="estimated"), max_sim_time_s=120.0,
+                                   runs=8)
+    samples = []
+    for spec in draw_runs(settings):
+        log = sil.fly(settings, spec).log
+        t = log["time_s"]
+        samples.append(log["ekf_nees"][(t >= 10.0) & (np.round(t * 10).astype(int) % 50 == 0)])
+    nees = np.array(samples)
+    m = len(nees)
+    low, high = chi2.ppf([0.005, 0.995], 9 * m) / m
+    average = nees.mean(axis=0)
+    inside = np.mean((average >= low) & (average <= high))
+    assert nees.shape[1] >= 20 and inside >= 0.9, (average.round(1), low, high)

@@ -111,9 +111,11 @@ def test_the_filter_is_consistent_on_a_circle_with_the_sensor_models(seed):
     velocity and position against the filter's covariance: their NEES averages below the
     upper 99 % chi-square bound (the filter is not overconfident) and above a third of
     the lower one, and no state's normalized error is above 2 RMS. The filter is
-    conservative: its NEES averages 4-7 for 9 dof (the lower 99 % bound is 7.1), most of
-    it in roll and pitch, which a steady circle separates from the accelerometer bias
-    slowly. Errors: attitude under 1 deg RMS, altitude under 1 m RMS."""
+    conservative here: its NEES averages 3.6-4.1 for 9 dof (the lower 99 % bound is 7.1).
+    Its increments' noise covers the IMU's scale errors, which a steady circle turns into
+    constant offsets that the bias states take; the flights' test
+    (``tests/campaigns/test_sensing.py``) is the one in the band. Errors: attitude under 1
+    deg RMS, altitude under 1 m RMS."""
     from aircraft.sensors import (AirspeedParameters, BaroParameters, Barometer, Gps,
                                   GpsParameters, Imu, ImuParameters, Magnetometer,
                                   MagParameters, PitotAirspeed, sensor_generators)
