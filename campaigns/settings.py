@@ -11,9 +11,10 @@ that the file alone reproduces the campaign's flights:
     The mission, the controller and its period, the Monte Carlo draw (seed, runs,
     uncertainty, wind, turbulence), the time cap, the guidance law
     (:class:`CampaignSettings`).
-``[plant]``, ``[plant.battery]``, ``[plant.limits]``
-    What the plant keeps for every run: the turbulence model, the battery's constants and
-    the divergence limits (:class:`CampaignPlantSettings`); the start point, airspeed,
+``[plant]``, ``[plant.battery]``, ``[plant.limits]``, ``[plant.sensors.*]``
+    What the plant keeps for every run: the turbulence model, the battery's constants,
+    the divergence limits and the sensors' parameters (:class:`CampaignPlantSettings`;
+    the sensors are flown with ``sensing = "estimated"``); the start point, airspeed,
     mass, inertia and wind of a run are drawn or derived per run.
 ``[guidance]``
     :class:`guidance.settings.GuidanceSettings` but ``airspeed_mps`` and
@@ -46,6 +47,7 @@ from pathlib import Path
 from aircraft.battery import BatteryParameters
 from aircraft.model import PLANT_DT_S
 from aircraft.plant import DivergenceLimits
+from aircraft.sensors import SensorParameters
 from campaigns.config import SettingsError, read_toml, settings_from_table, table_to_toml
 from campaigns.qp_settings import LOOPS, LQMPC_QP, QPSettings
 from guidance.laws import GUIDANCE_LAWS
@@ -100,12 +102,17 @@ class CampaignPlantSettings:
         The battery equation's constants (``[plant.battery]``, :mod:`aircraft.battery`).
     limits : DivergenceLimits
         Where a flight is declared diverged (``[plant.limits]``, :mod:`aircraft.plant`).
+    sensors : SensorParameters
+        Every sensor's parameters (``[plant.sensors.imu]``, ``.gps``, ``.barometer``,
+        ``.airspeed``, ``.magnetometer``; :mod:`aircraft.sensors`), flown with
+        ``[campaign] sensing = "estimated"``.
     """
 
     turbulence_model: str = "milspec"
     turbulence_severity: int = 3
     battery: BatteryParameters = field(default_factory=BatteryParameters)
     limits: DivergenceLimits = field(default_factory=DivergenceLimits)
+    sensors: SensorParameters = field(default_factory=SensorParameters)
 
     def __post_init__(self) -> None:
         if self.turbulence_model not in TURBULENCE_MODELS:
@@ -119,6 +126,8 @@ class CampaignPlantSettings:
             raise SettingsError(f"battery: expected BatteryParameters, got {self.battery!r}")
         if not isinstance(self.limits, DivergenceLimits):
             raise SettingsError(f"limits: expected DivergenceLimits, got {self.limits!r}")
+        if not isinstance(self.sensors, SensorParameters):
+            raise SettingsError(f"sensors: expected SensorParameters, got {self.sensors!r}")
 
 
 def _is_multiple(value: float, step: float) -> bool:

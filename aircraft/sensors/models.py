@@ -173,8 +173,16 @@ class Gps:
         return history[-1][1], history[-1][2]
 
 
+def _readings_in(rate_hz: float, dt_s: float | None) -> int:
+    """How many readings a sensor at ``rate_hz`` makes in ``dt_s`` (one if None)."""
+    return 1 if dt_s is None else max(1, int(round(rate_hz * dt_s)))
+
+
 class Barometer:
-    """Barometric altitude: white noise and a first-order Gauss-Markov drift."""
+    """Barometric altitude: white noise and a first-order Gauss-Markov drift. A sample over
+    ``dt_s`` is the average of the ``rate_hz dt_s`` conversions in it, as the autopilots'
+    barometer drivers accumulate them between reads: its white noise is ``sigma /
+    sqrt(n)``."""
 
     def __init__(self, params: BaroParameters, rng: np.random.Generator):
         self.params = params
@@ -186,35 +194,40 @@ class Barometer:
         a = math.exp(-dt_s / p.drift_time_constant_s)
         self.drift_m = a * self.drift_m + math.sqrt(1.0 - a * a) * p.drift_sigma_m \
             * float(self.rng.standard_normal())
-        return float(altitude_m) + self.drift_m + p.noise_sigma_m * float(self.rng.standard_normal())
+        n = _readings_in(p.rate_hz, dt_s)
+        return float(altitude_m) + self.drift_m \
+            + p.noise_sigma_m / math.sqrt(n) * float(self.rng.standard_normal())
 
 
 class PitotAirspeed:
-    """Airspeed from a differential-pressure sensor (module docstring)."""
+    """Airspeed from a differential-pressure sensor (module docstring); over ``dt_s``, the
+    average of its ``rate_hz dt_s`` pressure readings."""
 
     def __init__(self, params: AirspeedParameters, rng: np.random.Generator):
         self.params = params
         self.rng = rng
         self.offset_pa = float(rng.uniform(-1, 1) * params.offset_pa)
 
-    def sample(self, airspeed_mps: float) -> float:
+    def sample(self, airspeed_mps: float, dt_s: float | None = None) -> float:
         p = self.params
         q = 0.5 * AIR_DENSITY_KGPM3 * float(airspeed_mps) ** 2
-        q_meas = q + self.offset_pa + p.noise_pa * float(self.rng.standard_normal())
+        noise = p.noise_pa / math.sqrt(_readings_in(p.rate_hz, dt_s))
+        q_meas = q + self.offset_pa + noise * float(self.rng.standard_normal())
         q_meas = min(max(q_meas, 0.0), p.range_pa)
         return math.sqrt(2.0 * q_meas / AIR_DENSITY_KGPM3)
 
 
 class Magnetometer:
     """Magnetic heading: the true heading plus a constant offset and white noise, wrapped to
-    (-pi, pi]."""
+    (-pi, pi]; over ``dt_s``, the average of its ``rate_hz dt_s`` readings."""
 
     def __init__(self, params: MagParameters, rng: np.random.Generator):
         self.params = params
         self.rng = rng
         self.offset_rad = float(rng.uniform(-1, 1) * params.heading_offset_rad)
 
-    def sample(self, heading_rad: float) -> float:
-        psi = float(heading_rad) + self.offset_rad \
-            + self.params.heading_noise_rad * float(self.rng.standard_normal())
+    def sample(self, heading_rad: float, dt_s: float | None = None) -> float:
+        noise = self.params.heading_noise_rad / math.sqrt(
+            _readings_in(self.params.rate_hz, dt_s))
+        psi = float(heading_rad) + self.offset_rad + noise * float(self.rng.standard_normal())
         return math.atan2(math.sin(psi), math.cos(psi))

@@ -10,7 +10,7 @@ then an assumed residual, said so.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 __all__ = ["ImuParameters", "GpsParameters", "BaroParameters", "AirspeedParameters",
            "MagParameters", "SensorParameters"]
@@ -147,10 +147,19 @@ class MagParameters:
 
 @dataclass(frozen=True)
 class SensorParameters:
-    """Every sensor's parameters, in one record."""
+    """Every sensor's parameters, in one record (``[plant.sensors]`` of a campaign: one
+    sub-table per sensor)."""
 
-    imu: ImuParameters = ImuParameters()
-    gps: GpsParameters = GpsParameters()
-    barometer: BaroParameters = BaroParameters()
-    airspeed: AirspeedParameters = AirspeedParameters()
-    magnetometer: MagParameters = MagParameters()
+    imu: ImuParameters = field(default_factory=ImuParameters)
+    gps: GpsParameters = field(default_factory=GpsParameters)
+    barometer: BaroParameters = field(default_factory=BaroParameters)
+    airspeed: AirspeedParameters = field(default_factory=AirspeedParameters)
+    magnetometer: MagParameters = field(default_factory=MagParameters)
+
+    def __post_init__(self) -> None:
+        kinds = {"imu": ImuParameters, "gps": GpsParameters, "barometer": BaroParameters,
+                 "airspeed": AirspeedParameters, "magnetometer": MagParameters}
+        for name, kind in kinds.items():
+            if not isinstance(getattr(self, name), kind):
+                raise ValueError(f"SensorParameters.{name}: expected {kind.__name__}, "
+                                 f"got {getattr(self, name)!r}")

@@ -4,8 +4,8 @@ models (``sensing = "estimated"``).
 
 :class:`EstimatedSensing` samples every sensor of :mod:`aircraft.sensors` from the plant's
 truth each 0.1 s block (the IMU at every 0.01 s step of the block, through
-``Plant.record_imu``; GPS at 5 Hz with its latency; barometer, pitot and magnetometer once a
-block), runs :class:`~smpc_autopilot.estimation.NavigationEKF` on them (prediction on the
+``Plant.record_imu``; GPS at 5 Hz with its latency; barometer, pitot and magnetometer as the
+average of their readings in the block, at their own rates), runs :class:`~smpc_autopilot.estimation.NavigationEKF` on them (prediction on the
 block's IMU increments, then the updates) and returns the plant state with the estimated
 fields in place of the true ones (:data:`ESTIMATED_FIELDS`); the flight's log keeps the
 truth and writes the estimate beside it. The filter starts at the true state, as after an
@@ -36,21 +36,27 @@ class EstimatedSensing:
         The sensors' seed.
     block_s : float
         The SIL loop's block (0.1 s).
+    gps_outage_s : (start, duration), optional
+        A window without GPS fixes.
+    sensor_faults : tuple of str, optional
+        ``"KIND AT [VALUE]"`` faults (:mod:`campaigns.sil.sensor_faults`).
+    sensors : aircraft.sensors.SensorParameters, optional
+        Every sensor's parameters (``[plant.sensors]``); the datasheet defaults if None.
     """
 
     def __init__(self, plant, seed: int, block_s: float, gps_outage_s: tuple = (),
-                 sensor_faults: tuple = ()):
-        from aircraft.sensors import (AirspeedParameters, BaroParameters, Barometer, Gps,
-                                      GpsParameters, Imu, ImuParameters, Magnetometer,
-                                      MagParameters, PitotAirspeed, sensor_generators)
+                 sensor_faults: tuple = (), sensors=None):
+        from aircraft.sensors import (Barometer, Gps, Imu, Magnetometer, PitotAirspeed,
+                                      SensorParameters, sensor_generators)
         from smpc_autopilot.estimation import EKFSettings, NavigationEKF
 
+        params = sensors if sensors is not None else SensorParameters()
         gens = sensor_generators(seed)
-        self.imu = Imu(ImuParameters(), gens["imu"], dt_s=plant.dt_s)
-        self.gps = Gps(GpsParameters(), gens["gps"])
-        self.baro = Barometer(BaroParameters(), gens["barometer"])
-        self.pitot = PitotAirspeed(AirspeedParameters(), gens["airspeed"])
-        self.mag = Magnetometer(MagParameters(), gens["magnetometer"])
+        self.imu = Imu(params.imu, gens["imu"], dt_s=plant.dt_s)
+        self.gps = Gps(params.gps, gens["gps"])
+        self.baro = Barometer(params.barometer, gens["barometer"])
+        self.pitot = PitotAirspeed(params.airspeed, gens["airspeed"])
+        self.mag = Magnetometer(params.magnetometer, gens["magnetometer"])
         self.block_s = float(block_s)
         #: (start, end) of the GPS outage, s (none: an empty window)
         self.outage = ((gps_outage_s[0], gps_outage_s[0] + gps_outage_s[1]) if gps_outage_s
@@ -60,7 +66,9 @@ class EstimatedSensing:
         self.faults = FaultSchedule(sensor_faults)
         plant.record_imu()
         s = plant.state
-        self.ekf = NavigationEKF(EKFSettings(), (s.phi_rad, s.theta_rad, s.psi_rad),
+        # the autopilot knows its receiver's lag (ArduPilot's GPS drivers report it)
+        self.ekf = NavigationEKF(EKFSettings(gps_latency_s=params.gps.latency_s),
+                                 (s.phi_rad, s.theta_rad, s.psi_rad),
                                  [s.v_north_mps, s.v_east_mps, s.v_down_mps],
                                  [s.north_m, s.east_m, -s.h_m])
         self.gps.truth(s.time_s, [s.north_m, s.east_m, -s.h_m],
@@ -82,8 +90,9 @@ class EstimatedSensing:
         if fix is not None and not self.outage[0] <= s.time_s < self.outage[1]:
             self.ekf.fuse_gps(*fix)
         self.ekf.fuse_altitude(self.baro.sample(s.h_m, self.block_s))
-        self.ekf.fuse_airspeed(self.faults.airspeed(s.time_s, self.pitot.sample(s.airspeed_mps)))
-        self.ekf.fuse_heading(self.mag.sample(s.psi_rad))
+        airspeed = self.pitot.sample(s.airspeed_mps, self.block_s)
+        self.ekf.fuse_airspeed(self.faults.airspeed(s.time_s, airspeed))
+        self.ekf.fuse_heading(self.mag.sample(s.psi_rad, self.block_s))
         self.ekf.fuse_sideslip()
         self._estimate = self._replace(s)
         self.nees = navigation_nees(self.ekf, s)
@@ -104,7 +113,8 @@ def make_sensing(settings, spec, plant, block_s: float):
         return None
     return EstimatedSensing(plant, int(spec.seed), block_s,
                             tuple(getattr(settings, "gps_outage_s", ())),
-                            tuple(getattr(settings, "sensor_faults", ())))
+                            tuple(getattr(settings, "sensor_faults", ())),
+                            getattr(getattr(settings, "plant", None), "sensors", None))
 
 
 #: The estimate's columns in an estimated flight's log, after the others: the estimated

@@ -129,6 +129,20 @@ def test_pitot_airspeed_from_its_pressure_and_its_limits():
                                              rel=0.1)
 
 
+def test_a_block_sample_averages_the_readings_at_the_sensors_rate():
+    """Over a 0.1 s block: the barometer's 5 conversions at 50 Hz, the pitot's 10 readings
+    at 100 Hz, the magnetometer's 8 (7.5) at 75 Hz; white noise sigma / sqrt(n)."""
+    baro = Barometer(BaroParameters(drift_sigma_m=0.0), np.random.default_rng(0))
+    assert np.std([baro.sample(100.0, 0.1) for _ in range(20000)]) == pytest.approx(
+        0.10 / math.sqrt(5), rel=0.03)
+    mag = Magnetometer(MagParameters(heading_offset_rad=0.0), np.random.default_rng(0))
+    assert np.std([mag.sample(0.0, 0.1) for _ in range(20000)]) == pytest.approx(
+        math.radians(1.0) / math.sqrt(8), rel=0.03)
+    pitot = PitotAirspeed(AirspeedParameters(offset_pa=0.0), np.random.default_rng(0))
+    one, block = (np.std([pitot.sample(13.5, dt) for _ in range(20000)]) for dt in (None, 0.1))
+    assert block == pytest.approx(one / math.sqrt(10), rel=0.05)
+
+
 def test_magnetometer_wraps_the_heading():
     mag = Magnetometer(MagParameters(heading_noise_rad=0.0, heading_offset_rad=0.0),
                        np.random.default_rng(0))

@@ -59,6 +59,29 @@ def test_the_logged_deviations_are_the_aircrafts(flights):
     assert np.all(np.isfinite(log["dh_m"][1:]))
 
 
+def test_the_sensors_parameters_are_a_table_of_the_campaign(tmp_path):
+    """[plant.sensors.gps] latency_s: written, read back, flown (the filter carries the
+    fixes forward by it); a bad value is one line naming the table and the key."""
+    from aircraft.sensors import GpsParameters, SensorParameters
+    from campaigns.settings import CampaignPlantSettings, load_campaign
+
+    plant = CampaignPlantSettings(sensors=SensorParameters(gps=GpsParameters(latency_s=0.3)))
+    settings = dataclasses.replace(_settings(sensing="estimated"), plant=plant,
+                                   max_sim_time_s=5.0)
+    path = tmp_path / "campaign.toml"
+    path.write_text(settings.to_toml())
+    assert "[plant.sensors.gps]" in path.read_text()
+    assert load_campaign(path) == settings
+    spec = draw_runs(settings)[0]
+    slow_gps = sil.fly(settings, spec).log
+    default = sil.fly(dataclasses.replace(settings, plant=CampaignPlantSettings()), spec).log
+    assert not np.array_equal(slow_gps["north_m_est"], default["north_m_est"])
+    path.write_text(settings.to_toml().replace("latency_s = 0.3", "latency_s = 5.0"))
+    with pytest.raises(SettingsError, match=r"\[plant.sensors.gps\] .*latency_s") as err:
+        load_campaign(path)
+    assert "\n" not in str(err.value)
+
+
 def test_sensing_is_checked():
     with pytest.raises(SettingsError, match="sensing"):
         _settings(sensing="perfect")
