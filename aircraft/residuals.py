@@ -53,6 +53,7 @@ __all__ = [
     "TABLE_II_LAT",
     "TABLE_II_LONG",
     "holding_gain",
+    "less_observed_offset",
     "measure_residuals",
 ]
 
@@ -165,7 +166,9 @@ class ResidualStatistics:
     Percentiles, maximum and mean of ``|w|``; mean (the bias) and standard deviation of
     ``w``; the largest deviation from trim the flight visited; the lag-one autocorrelation
     of ``w`` (0 for white noise: the design's W assumes independent steps, turbulence is
-    not).
+    not); ``p99_less_offset``, the 99th percentile of ``|w_k - hat d_{k-1}|``, what is left
+    of the residual once the autopilot's disturbance observer has taken its slow part
+    (:func:`less_observed_offset`).
     """
 
     state: str
@@ -179,9 +182,36 @@ class ResidualStatistics:
     std: float
     max_abs_deviation: float
     lag1_autocorrelation: float
+    p99_less_offset: float
 
     def as_dict(self) -> dict:
         return asdict(self)
+
+
+#: The time constant of the autopilot's disturbance observer, s
+#: (``smpc_autopilot.autopilot.OBSERVER_TIME_CONSTANT_S``; a test keeps them equal).
+OBSERVER_TIME_CONSTANT_S = 2.0
+
+
+def less_observed_offset(w: np.ndarray, dt_s: float,
+                         time_constant_s: float = OBSERVER_TIME_CONSTANT_S) -> np.ndarray:
+    """The residuals less the disturbance observer's estimate before each step,
+
+    .. math::
+
+        e_k = w_k - \\hat d_{k-1}, \\qquad
+        \\hat d_k = \\hat d_{k-1} + \\lambda (w_k - \\hat d_{k-1}), \\quad
+        \\lambda = 1 - e^{-dt / \\tau}, \\quad \\hat d_{-1} = 0:
+
+    the autopilot predicts with ``A x + B u + hat d`` (:mod:`smpc_autopilot.offset_free`),
+    so ``e`` is the error its prediction makes, the noise its design must hold."""
+    lam = 1.0 - math.exp(-dt_s / time_constant_s)
+    out = np.empty_like(w)
+    d = np.zeros(w.shape[1])
+    for k, row in enumerate(w):
+        out[k] = row - d
+        d = d + lam * (row - d)
+    return out
 
 
 @dataclass(frozen=True)
@@ -240,6 +270,8 @@ class ResidualMeasurement:
     lateral: LoopResiduals
     trim: TrimResult
     gains: dict[str, np.ndarray] = field(repr=False)
+    #: whose residuals: ``ideal`` (the true state) or ``estimated`` (the estimate's)
+    sensing: str = "ideal"
 
     def as_dict(self) -> dict:
         return {
@@ -247,6 +279,7 @@ class ResidualMeasurement:
             "turbulence_seed": self.turbulence_seed,
             "samples": self.samples,
             "saturated_samples": self.saturated_samples,
+            "sensing": self.sensing,
             "longitudinal": self.longitudinal.as_dict(),
             "lateral": self.lateral.as_dict(),
             "trim": self.trim.as_dict(),
@@ -275,9 +308,10 @@ def _frozen(array: np.ndarray) -> np.ndarray:
 
 
 def _loop_residuals(name: str, loop: DiscreteLinearModel, dx: np.ndarray,
-                    du: np.ndarray) -> LoopResiduals:
+                    du: np.ndarray, dt_s: float) -> LoopResiduals:
     """``dx`` has one row more than ``du``: the state after the last command."""
     w = dx[1:] - dx[:-1] @ loop.A.T - du @ loop.B.T
+    p99_less = np.percentile(np.abs(less_observed_offset(w, dt_s)), 99.0, axis=0)
     magnitude = np.abs(w)
     centred = w - w.mean(axis=0)
     power = np.sum(centred * centred, axis=0)
@@ -290,15 +324,21 @@ def _loop_residuals(name: str, loop: DiscreteLinearModel, dx: np.ndarray,
             max=float(magnitude[:, i].max()), mean_abs=float(magnitude[:, i].mean()),
             mean=float(w[:, i].mean()),
             std=float(w[:, i].std()), max_abs_deviation=float(np.abs(dx[:, i]).max()),
-            lag1_autocorrelation=float(lag1[i]))
+            lag1_autocorrelation=float(lag1[i]), p99_less_offset=float(p99_less[i]))
         for i, (s, unit) in enumerate(zip(loop.states, loop.state_units, strict=True))}
     return LoopResiduals(name, loop.states, loop.state_units, _frozen(w), _frozen(dx),
                          _frozen(du), loop, stats)
 
 
-def measure_residuals(settings: ResidualFlightSettings = ResidualFlightSettings()
-                      ) -> ResidualMeasurement:
+def measure_residuals(settings: ResidualFlightSettings = ResidualFlightSettings(),
+                      sensing=None) -> ResidualMeasurement:
     """Fly ``settings`` and return the one-step residuals of both loops (module docstring).
+
+    ``sensing``, if given, is called with the plant at its start and returns what the
+    autopilot reads: an object with ``update(plant, state)`` after each sample and
+    ``estimate()`` (:class:`campaigns.sil.sensing.EstimatedSensing`). The holding feedback
+    then acts on the estimate, and the residuals are the estimate's, ``hat x_{k+1} - A hat
+    x_k - B du_k``: the noise a design flown on that estimate must hold.
 
     Raises
     ------
@@ -338,7 +378,8 @@ def measure_residuals(settings: ResidualFlightSettings = ResidualFlightSettings(
     dx_lat = np.empty((total + 1, 4))
     du_lon = np.empty((total, 2))
     du_lat = np.empty((total, 1))
-    state = plant.state
+    reader = sensing(plant) if sensing is not None else None
+    state = plant.state if reader is None else reader.estimate()
     dx_lon[0], dx_lat[0] = state.longitudinal - lon.x_trim, state.lateral - lat.x_trim
     saturated = np.zeros(total, dtype=bool)
     for k in range(total):
@@ -352,12 +393,18 @@ def measure_residuals(settings: ResidualFlightSettings = ResidualFlightSettings(
         plant.run(Command(throttle=u_lon[0], elevator=u_lon[1], aileron=u_lat[0]),
                   steps_per_sample)
         state = plant.state
+        if reader is not None:
+            reader.update(plant, state)
+            state = reader.estimate()
         dx_lon[k + 1] = state.longitudinal - lon.x_trim
         dx_lat[k + 1] = state.lateral - lat.x_trim
 
     return ResidualMeasurement(
         settings=settings, turbulence_seed=turbulence_seed, samples=n,
         saturated_samples=int(saturated[warmup:].sum()),
-        longitudinal=_loop_residuals("longitudinal", lon, dx_lon[warmup:], du_lon[warmup:]),
-        lateral=_loop_residuals("lateral", lat, dx_lat[warmup:], du_lat[warmup:]),
-        trim=models.trim, gains={"longitudinal": k_lon, "lateral": k_lat})
+        longitudinal=_loop_residuals("longitudinal", lon, dx_lon[warmup:], du_lon[warmup:],
+                                     settings.dt_s),
+        lateral=_loop_residuals("lateral", lat, dx_lat[warmup:], du_lat[warmup:],
+                                settings.dt_s),
+        trim=models.trim, gains={"longitudinal": k_lon, "lateral": k_lat},
+        sensing="ideal" if sensing is None else "estimated")

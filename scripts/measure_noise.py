@@ -5,8 +5,12 @@
 
 Flies wings-level straight at trim in Dryden turbulence (held there by an LQR and a small
 seeded input excitation) and prints, per state, the percentiles of
-``|w| = |dx+ - A dx - B du|`` and the 99th percentile over the paper's Table II half-width;
-``--json`` prints one record instead.  See :mod:`aircraft.residuals`.
+``|w| = |dx+ - A dx - B du|``, the 99th percentile over the paper's Table II half-width and
+the 99th percentile of what the autopilot's disturbance observer leaves of it (``p99-obs``);
+``--json`` prints one record instead.  See :mod:`aircraft.residuals`.  ``--sensing
+estimated`` reads the state from the navigation EKF on the sensor models
+(:mod:`campaigns.sil.sensing`, seeded by ``--seed``): the residuals are then the
+estimate's, the noise of a design flown with ``sensing = "estimated"``.
 """
 
 from __future__ import annotations
@@ -78,20 +82,22 @@ def _parser() -> OneLineParser:
         default=_DEFAULTS.excitation_elevator, help="half-width, normalized travel")
     add("--excitation-aileron", type=_non_negative_float,
         default=_DEFAULTS.excitation_aileron, help="half-width, normalized travel")
+    add("--sensing", choices=("ideal", "estimated"), default="ideal",
+        help="the true state (ideal) or the EKF's estimate from the sensor models")
     add("--json", action="store_true", help="print one JSON record")
     return parser
 
 
 def _print_table(result: ResidualMeasurement) -> None:
     s = result.settings
-    print(f"{result.samples} samples of {s.dt_s:g} s after {s.warmup_s:g} s warm-up; "
+    print(f"{result.sensing} state: {result.samples} samples of {s.dt_s:g} s after {s.warmup_s:g} s warm-up; "
           f"{s.turbulence} W20 {s.turbulence_wind_20ft_mps:g} m/s, wind {s.wind_mps:g} m/s "
           f"toward {s.wind_toward_deg:g} deg, heading {s.heading_deg:g} deg; seed {s.seed} "
           f"(turbulence seed {result.turbulence_seed}); scales mass {s.mass_scale:g}, "
           f"speed {s.speed_scale:g}, inertia {s.inertia_scale:g}; "
           f"saturated samples {result.saturated_samples}")
     header = (f"{'loop':13s} {'state':6s} {'unit':6s} {'p50':>10s} {'p90':>10s} {'p99':>10s} "
-              f"{'max':>10s} {'mean':>11s} {'Table II':>9s} {'p99/TII':>8s}")
+              f"{'max':>10s} {'mean':>11s} {'Table II':>9s} {'p99/TII':>8s} {'p99-obs':>10s}")
     print(header)
     for loop in (result.longitudinal, result.lateral):
         ratio = loop.p99_over_table_ii()
@@ -99,7 +105,16 @@ def _print_table(result: ResidualMeasurement) -> None:
             st = loop.statistics[name]
             print(f"{loop.loop:13s} {name:6s} {st.unit:6s} {st.p50:10.3g} {st.p90:10.3g} "
                   f"{st.p99:10.3g} {st.max:10.3g} {st.mean:+11.2e} {loop.table_ii[i]:9.3g} "
-                  f"{ratio[i]:8.3f}")
+                  f"{ratio[i]:8.3f} {st.p99_less_offset:10.3g}")
+
+
+def _sensing(kind: str, seed: int, dt_s: float):
+    """None for the true state, else a factory of the estimated sensing of the plant."""
+    if kind == "ideal":
+        return None
+    from campaigns.sil.sensing import EstimatedSensing
+
+    return lambda plant: EstimatedSensing(plant, seed, dt_s)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -116,7 +131,8 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as error:
         fail(f"{PROG}: {error}")
     try:
-        result = measure_residuals(settings)
+        result = measure_residuals(settings, _sensing(args.sensing, settings.seed,
+                                                      settings.dt_s))
     except TrimError as error:
         fail(f"{PROG}: {error}")
     except PlantDivergence as error:

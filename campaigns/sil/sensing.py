@@ -80,6 +80,7 @@ class EstimatedSensing:
     def update(self, plant, s) -> None:
         """Sense the block just flown (``s`` the plant's state at its end) and filter."""
         rates, force = plant.imu_truth()
+        gyro = None
         if len(rates):
             gyro, accel = self.faults.imu(s.time_s, *self.imu.sample(rates, force))
             d_angle, d_velocity = self.imu.increments(gyro, accel)
@@ -94,6 +95,8 @@ class EstimatedSensing:
         self.ekf.fuse_airspeed(self.faults.airspeed(s.time_s, airspeed))
         self.ekf.fuse_heading(self.mag.sample(s.psi_rad, self.block_s))
         self.ekf.fuse_sideslip()
+        if gyro is not None:
+            self.ekf.latest_rate(gyro[-1])
         self._estimate = self._replace(s)
         self.nees = navigation_nees(self.ekf, s)
 

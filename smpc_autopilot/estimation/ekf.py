@@ -47,7 +47,7 @@ discretized as ``F = I + A dt``. The measurements and their Jacobians in the err
 After each update the error is injected into the nominal state and reset to zero. The
 estimate is turned into what the autopilot reads (:meth:`NavigationEKF.air_state`): body
 airspeed components ``R' (v - w)``, ``alpha = atan2(w_b, u)``, the Euler angles, the
-bias-corrected body rates, the altitude.
+bias-corrected body rates (of the latest gyro sample), the altitude.
 """
 
 from __future__ import annotations
@@ -305,6 +305,12 @@ class NavigationEKF:
             return 0.0
         return self._update(np.array([-beta]), H[None, :],
                             np.array([self.settings.sideslip_noise_rad ** 2]))
+
+    def latest_rate(self, gyro_radps: np.ndarray) -> None:
+        """The body rates the autopilot reads: the latest gyro sample less the estimated
+        bias (the block's mean rate lags it by half a block, 0.05 s; rate loops read the
+        latest sample)."""
+        self.rate_radps = np.asarray(gyro_radps, float) - self.b_g
 
     # ------------------------------------------------------------------ outputs
     def air_state(self) -> dict:

@@ -12,7 +12,9 @@ from aircraft.residuals import (
     TABLE_II_LAT,
     TABLE_II_LONG,
     ResidualFlightSettings,
+    OBSERVER_TIME_CONSTANT_S,
     holding_gain,
+    less_observed_offset,
     measure_residuals,
 )
 
@@ -20,7 +22,8 @@ REPO = Path(__file__).resolve().parents[2]
 CALM = dict(turbulence="none", turbulence_wind_20ft_mps=0.0, wind_mps=0.0)
 NO_EXCITATION = dict(excitation_throttle=0.0, excitation_elevator=0.0, excitation_aileron=0.0)
 STATISTICS = {"state", "unit", "p50", "p90", "p99", "max", "mean_abs", "mean", "std",
-              "max_abs_deviation", "lag1_autocorrelation", "table_ii", "p99_over_table_ii"}
+              "max_abs_deviation", "lag1_autocorrelation", "p99_less_offset", "table_ii",
+              "p99_over_table_ii"}
 
 
 @pytest.fixture(scope="module")
@@ -127,3 +130,34 @@ def test_record_names_shapes_and_units(turbulent):
 def test_bad_settings_raise(field, value):
     with pytest.raises(ValueError, match=field.split("_")[0]):
         ResidualFlightSettings(**{field: value})
+
+
+def test_the_observer_takes_a_constant_offset_out_of_the_residual():
+    """A constant 1 plus white noise: what is left after the observer (2 s at 0.1 s) decays
+    as (1 - lambda)^k to the noise; the observer is the autopilot's."""
+    from smpc_autopilot.autopilot import OBSERVER_TIME_CONSTANT_S as AUTOPILOT_TAU
+
+    assert OBSERVER_TIME_CONSTANT_S == AUTOPILOT_TAU
+    noise = np.random.default_rng(0).uniform(-0.1, 0.1, (400, 1))
+    left = less_observed_offset(1.0 + noise, 0.1)
+    lam = 1.0 - math.exp(-0.1 / 2.0)
+    np.testing.assert_allclose(left[0], 1.0 + noise[0])
+    assert abs(left[200:].mean()) < 0.02 and np.abs(left[200:]).max() < 0.25
+    np.testing.assert_allclose(less_observed_offset(np.ones((3, 1)), 0.1)[:, 0],
+                               [1.0, 1.0 - lam, (1.0 - lam) ** 2])
+
+
+@pytest.mark.slow
+def test_the_estimates_residuals_are_larger_than_the_truths():
+    """With the EKF on the sensor models in the loop the residuals are the estimate's:
+    alpha's 99th percentile is several times the true state's (its slow offset), and the
+    observer takes most of that offset away."""
+    from campaigns.sil.sensing import EstimatedSensing
+
+    settings = ResidualFlightSettings(duration_s=60.0, seed=3)
+    est = measure_residuals(settings, lambda plant: EstimatedSensing(plant, 3, 0.1))
+    ideal = measure_residuals(settings)
+    assert est.sensing == "estimated" and ideal.sensing == "ideal"
+    a_est, a_ideal = (r.longitudinal.statistics["alpha"] for r in (est, ideal))
+    assert a_est.p99 > 2.0 * a_ideal.p99
+    assert a_est.p99_less_offset < a_est.p99

@@ -30,7 +30,10 @@ def test_cli_json_and_table():
     assert out.returncode == 0, out.stderr
     rows = [line.split() for line in out.stdout.splitlines()]
     assert [r[1] for r in rows[2:]] == [*LONGITUDINAL_STATES, *LATERAL_STATES]
-    assert rows[1][-1] == "p99/TII"
+    assert rows[1][-2:] == ["p99/TII", "p99-obs"] and rows[0][0] == "ideal"
+    out = run("--duration-s", "5", "--sensing", "estimated", "--json")
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["sensing"] == "estimated"
 
 
 @pytest.mark.parametrize("args, words", [
