@@ -13,7 +13,8 @@ horizontal wind ``w`` (NE). The filter's covariance is that of the 17 error stat
 with the attitude error in the navigation frame, as in a multiplicative EKF (Markley,
 J. Guid. Control Dyn. 2003; the error-state form of Sola, "Quaternion kinematics for the
 error-state Kalman filter", 2017). Over an IMU interval ``dt`` with delta angle
-``d_theta`` and delta velocity ``d_v`` (PX4's EKF2 predicts on these),
+``d_theta`` and delta velocity ``d_v`` (PX4's EKF2 predicts on these; ``d_v`` in the body
+frame at the interval's start, :meth:`aircraft.sensors.Imu.increments`),
 ``omega = d_theta / dt - b_g``, ``f = d_v / dt - b_a``:
 
 .. math::
