@@ -9,7 +9,8 @@
   loop below them; the legend gives each kind's share of all steps of the loop (from the
   summary). Markers and bars show the log rows, each the last step before it: at 0.01 s the
   LQMPC steps ten times per row, and only the shares count every step. Logs written before
-  the kind columns get the three panels without marks.
+  the kind columns get the three panels without marks. With estimated sensing each panel
+  also draws, dashed, the EKF's estimate of its worst run (:func:`draw_estimate`).
 * ``battery_compute.png``: battery used and computational effort (wall time over simulated
   time, and autopilot time over simulated time) per run as scatter plots.
 * ``guarantee.png`` (when ``guarantee.json`` is there, :mod:`campaigns.experiments.violations`): per
@@ -36,7 +37,7 @@ from campaigns.records import run_paths  # noqa: E402
 from campaigns.settings import LOG_DT_S, CampaignSettings  # noqa: E402
 
 __all__ = ["campaign_figures", "guarantee_figure", "planned_path", "draw_wind_arrow",
-           "load_logs"]
+           "load_logs", "draw_estimate"]
 
 
 def planned_path(mission_path: str | Path) -> tuple[np.ndarray, np.ndarray]:
@@ -164,6 +165,20 @@ def _kind_strip(ax, logs, loop: str, shares: dict | None) -> None:
     ax.grid(True, axis="x", alpha=0.3)
 
 
+def draw_estimate(ax, logs, deviation: dict, column: str, ref: str) -> None:
+    """With estimated sensing (the log has ``COLUMN_est``): the estimate's deviation from
+    the reference of the panel's worst run (largest true deviation), dashed, beside its
+    true one."""
+    estimated = [i for i, log in logs.items() if f"{column}_est" in log.columns]
+    if not estimated:
+        return
+    worst = max(estimated, key=lambda i: float(np.nanmax(np.abs(deviation[i]))))
+    log = logs[worst]
+    ax.plot(log["time_s"], log[f"{column}_est"] - log[ref], color="black", lw=0.6, ls="--",
+            label=f"run {worst:03d}: the EKF's estimate")
+    ax.legend(loc="upper right", fontsize=7)
+
+
 def _states(logs, settings, path: Path, shares: dict | None = None) -> None:
     marked = any(c in log.columns for log in logs.values() for c in _KIND_COLUMNS.values())
     strips = tuple(_KIND_COLUMNS) if marked else ()
@@ -175,6 +190,7 @@ def _states(logs, settings, path: Path, shares: dict | None = None) -> None:
         for i, log in logs.items():
             ax.plot(log["time_s"], deviation[i], lw=0.5, alpha=0.7)
         _mark_kinds(ax, logs, deviation, loop)
+        draw_estimate(ax, logs, deviation, column, ref)
         for sign in (-1, 1):
             ax.axhline(sign * bound, color="red", lw=2)
         ax.set_ylabel(label)
@@ -190,6 +206,8 @@ def _states(logs, settings, path: Path, shares: dict | None = None) -> None:
              "red: Table III bounds")
     if marked:
         title += "\nmarked and barred: loop served by the soft QP (magenta), the feedback (black)"
+    if getattr(settings, "sensing", "ideal") == "estimated":
+        title += "\nthe true state; dashed: the estimate of each panel's worst run"
     axes[0].set_title(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

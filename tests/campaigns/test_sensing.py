@@ -172,3 +172,24 @@ def test_the_filter_is_consistent_on_flights():
     average = nees.mean(axis=0)
     inside = np.mean((average >= low) & (average <= high))
     assert nees.shape[1] >= 20 and inside >= 0.9, (average.round(1), low, high)
+
+
+@pytest.mark.slow
+def test_the_states_figure_draws_the_estimate_beside_the_truth(flights):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from campaigns.figures import draw_estimate
+
+    ideal, est, _ = flights
+    for log, drawn in ((ideal.log, 0), (est.log, 1)):
+        fig, ax = plt.subplots()
+        deviation = {0: log["h_m"] - log["h_ref_m"]}
+        draw_estimate(ax, {0: log}, deviation, "h_m", "h_ref_m")
+        dashed = [line for line in ax.get_lines() if line.get_linestyle() == "--"]
+        assert len(dashed) == drawn
+        if drawn:
+            np.testing.assert_array_equal(dashed[0].get_ydata(), log["h_m_est"] - log["h_ref_m"])
+        plt.close(fig)
