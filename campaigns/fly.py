@@ -22,6 +22,7 @@ import math
 import sys
 
 from campaigns.cli import OneLineParser, fail, positive_float
+from campaigns.settings import DEFAULT_SENSING, SENSING
 from guidance.laws import GUIDANCE_LAWS
 
 __all__ = ["build_parser", "main"]
@@ -43,9 +44,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--autopilot", choices=("python", "pil"), default="python",
                         help="where the SMPC's step runs: python (default) or pil, the "
                              "generated C on the simulated AVR")
-    parser.add_argument("--sensing", choices=("ideal", "estimated"), default="ideal",
-                        help="what the autopilot reads: ideal (the true state, default) or "
-                             "estimated (the EKF on the sensor models)")
+    parser.add_argument("--sensing", choices=SENSING, default=DEFAULT_SENSING,
+                        help="what the autopilot reads: estimated (the EKF on the sensor "
+                             "models, default) or ideal (the true state)")
     parser.add_argument("--guidance", choices=GUIDANCE_LAWS, default="paper",
                         help="lateral guidance law in AUTO (paper; l1: ArduPlane, npfg: PX4)")
     parser.add_argument("--seed", type=int, default=0, help="turbulence seed of the flights")

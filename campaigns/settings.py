@@ -56,7 +56,8 @@ from smpc_autopilot.settings import SMPCSettings
 
 __all__ = ["CONTROLLERS", "GUIDANCE_LAWS", "WIND_DRAWS", "CampaignSettings", "SettingsError",
            "CampaignPlantSettings", "QPSettings", "TABLES", "load_campaign",
-           "LOG_DT_S", "LOOPS", "TURBULENCE_MODELS", "AUTOPILOTS", "LQMPC_QP", "SENSING"]
+           "LOG_DT_S", "LOOPS", "TURBULENCE_MODELS", "AUTOPILOTS", "LQMPC_QP", "SENSING",
+           "DEFAULT_SENSING", "SENSING_BEFORE_THE_KEY"]
 
 #: Controllers the SIL loop can fly, and their own sampling period in s (the default
 #: ``controller_dt_s``): the SMPC of the paper runs at 0.1 s, the LQMPC needed 0.01 s.
@@ -70,6 +71,10 @@ WIND_DRAWS: tuple[str, ...] = ("symmetric", "fixed")
 AUTOPILOTS: tuple[str, ...] = ("python", "pil")
 #: What the autopilot reads: the true state, or the EKF's estimate from the sensor models.
 SENSING: tuple[str, ...] = ("ideal", "estimated")
+#: The default: the EKF's estimate (its 20-run campaigns met the targets, docs/sensors.md).
+DEFAULT_SENSING = "estimated"
+#: What a ``campaign.toml`` written before ``[campaign] sensing`` existed flew.
+SENSING_BEFORE_THE_KEY = "ideal"
 
 #: Sampling period of the flight log, s (10 Hz).
 LOG_DT_S = 0.1
@@ -199,9 +204,10 @@ class CampaignSettings:
         :mod:`smpc_autopilot.pil_autopilot`; the chip has no soft QP, so ``[qp]
         soft_fallback`` must be empty, and its trim schedule is the nominal one).
     sensing : str
-        What the autopilot and the guidance read (:data:`SENSING`): ``ideal`` (the default:
-        the plant's true state, the paper's setting) or ``estimated`` (the navigation EKF
-        on the sensor models, :mod:`campaigns.sil.sensing`).
+        What the autopilot and the guidance read (:data:`SENSING`): ``estimated`` (the
+        default: the navigation EKF on the sensor models, :mod:`campaigns.sil.sensing`) or
+        ``ideal`` (the plant's true state, the paper's setting). A ``campaign.toml`` without
+        the key reads as ``ideal``: it was written before the key, when every flight was.
     gps_outage_s : tuple of float
         ``(start, duration)``: no GPS fix in that window of simulated time (the filter dead
         reckons on the IMU, the airspeed and the heading); empty: none. Estimated sensing
@@ -230,7 +236,7 @@ class CampaignSettings:
     smpc: SMPCSettings = field(default_factory=SMPCSettings)
     qp: QPSettings = field(default_factory=QPSettings)
     autopilot: str = "python"
-    sensing: str = "ideal"
+    sensing: str = DEFAULT_SENSING
     gps_outage_s: tuple[float, ...] = ()
     sensor_faults: tuple[str, ...] = ()
 
@@ -431,7 +437,10 @@ def load_campaign(path: str | Path) -> CampaignSettings:
     smpc_table = data.get("smpc", {})
     tables["smpc"] = settings_from_table(SMPCSettings, smpc_table, source=source,
                                          name="smpc")
-    settings = settings_from_table(CampaignSettings, data["campaign"], source=source,
+    campaign = data["campaign"]
+    if isinstance(campaign, dict) and "sensing" not in campaign:
+        campaign = {**campaign, "sensing": SENSING_BEFORE_THE_KEY}
+    settings = settings_from_table(CampaignSettings, campaign, source=source,
                                    name="campaign", fixed=tables)
     if isinstance(smpc_table, dict) and "dt_s" in smpc_table and (
             tables["smpc"].dt_s != settings.controller_dt_s):

@@ -54,7 +54,8 @@ HEADER_PREFIX = "> "
 _FLAGS = {"runs": "--runs", "controller": "--controller", "controller_dt_s": "--controller-dt",
           "guidance": "--guidance", "seed": "--seed", "uncertainty": "--uncertainty",
           "wind_max_mps": "--wind-max", "wind_to_deg": "--wind-direction",
-          "turbulence_w20_mps": "--turbulence", "max_sim_time_s": "--max-sim-time"}
+          "turbulence_w20_mps": "--turbulence", "max_sim_time_s": "--max-sim-time",
+          "sensing": "--sensing", "autopilot": "--autopilot"}
 
 
 def _git(*args: str) -> str:

@@ -51,20 +51,30 @@ MAX_LEG_M = 250.0
 
 @dataclass(frozen=True)
 class ShortMission:
-    """A shortened mission: the first ``waypoints`` of mission ``name``."""
+    """A shortened mission: the first ``waypoints`` of mission ``name``, flown with
+    ``sensing`` (``ideal``: the true state; ``estimated``: the EKF, the default)."""
 
     name: str
     waypoints: int
+    sensing: str = "ideal"
 
     @property
     def file_name(self) -> str:
         return f"{self.name}_short.plan"
 
+    @property
+    def reference_name(self) -> str:
+        """The reference's folder: the mission's name, with ``_estimated`` for the EKF's."""
+        return self.name if self.sensing == "ideal" else f"{self.name}_{self.sensing}"
+
 
 #: Landslide: one square of 250 m and the diagonal to the next (about 90 s); paddy: three
-#: 220 m rows with their 20 m connectors (about 55 s); urban: four legs of the spiral.
-SHORT_MISSIONS = (ShortMission("landslide", 6), ShortMission("paddy", 10),
-                  ShortMission("urban", 5))
+#: 220 m rows with their 20 m connectors (about 55 s); urban: four legs of the spiral. Each
+#: flown on the true state (the paper's setting, kept bit for bit) and on the EKF's
+#: estimate (the default sensing).
+SHORT_MISSIONS = tuple(ShortMission(name, waypoints, sensing)
+                       for sensing in ("ideal", "estimated")
+                       for name, waypoints in (("landslide", 6), ("paddy", 10), ("urban", 5)))
 
 
 def write_short_mission(short: ShortMission, folder: Path) -> Path:
@@ -150,7 +160,7 @@ def settings_for_checkout(reference: Path) -> CampaignSettings:
 def short_mission_argv(short: ShortMission, plan: Path) -> list[str]:
     """``campaigns.run`` arguments of a reference campaign on ``plan``."""
     return [str(plan), "--runs", str(REFERENCE_RUNS), "--seed", str(REFERENCE_SEED),
-            "--wind-direction", repr(WIND_TO_DEG[short.name])]
+            "--wind-direction", repr(WIND_TO_DEG[short.name]), "--sensing", short.sensing]
 
 
 def write_config(settings: CampaignSettings, path: Path) -> Path:

@@ -44,12 +44,12 @@ def _parse(argv):
     p = _Parser(prog=PROG, description=__doc__.split("\n\n")[0])
     p.add_argument("--only", default=None, metavar="NAMES",
                    help="comma-separated missions (default: all of "
-                        + ", ".join(s.name for s in SHORT_MISSIONS) + ")")
+                        + ", ".join(s.reference_name for s in SHORT_MISSIONS) + ")")
     p.add_argument("--workers", type=int, default=2, help="worker processes per campaign")
     p.add_argument("--references", metavar="DIR", default=str(REFERENCE_DIR),
                    help="where to write (default tests/reference)")
     args = p.parse_args(argv)
-    known = {s.name: s for s in SHORT_MISSIONS}
+    known = {s.reference_name: s for s in SHORT_MISSIONS}
     if args.only is None:
         chosen = list(SHORT_MISSIONS)
     else:
@@ -79,13 +79,13 @@ def main(argv: list[str] | None = None) -> int:
             plan = write_short_mission(short, root / "missions")
             flown, ok = [], True
             for attempt in ("a", "b"):
-                out = tmp / f"{short.name}-{attempt}"
+                out = tmp / f"{short.reference_name}-{attempt}"
                 code = fly_campaign(short_mission_argv(short, plan), out,
                                     workers=args.workers)
                 flown.append(out)
                 if code != 0:
-                    print(f"{PROG}: {short.name}: campaign exited {code}; reference kept",
-                          file=sys.stderr)
+                    print(f"{PROG}: {short.reference_name}: campaign exited {code}; "
+                          "reference kept", file=sys.stderr)
                     status, ok = 1, False
                     break
             if not ok:
@@ -93,13 +93,13 @@ def main(argv: list[str] | None = None) -> int:
             comparison = compare_paths(flown[0], flown[1], zero)
             if not comparison.passed:
                 print(format_table(comparison))
-                print(f"{PROG}: {short.name}: two flights of one seed differ: not "
+                print(f"{PROG}: {short.reference_name}: two flights of one seed differ: not "
                       "deterministic, reference kept", file=sys.stderr)
                 status = 1
                 continue
-            dest = store_reference(flown[0], root / short.name)
+            dest = store_reference(flown[0], root / short.reference_name)
             size = sum(p.stat().st_size for p in dest.rglob("*") if p.is_file())
-            print(f"{PROG}: {short.name}: reproduced bit for bit; wrote {dest} "
+            print(f"{PROG}: {short.reference_name}: reproduced bit for bit; wrote {dest} "
                   f"({size / 1024:.0f} KiB)", file=sys.stderr)
     return status
 

@@ -18,6 +18,7 @@ import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
+from campaigns.settings import DEFAULT_SENSING
 from campaigns.sil.flight_modes import DEFAULT_LOITER_RADIUS_M
 from campaigns.telemetry.link import VehicleLink
 from campaigns.telemetry.mavlink import mavlink
@@ -55,7 +56,8 @@ class VehicleOptions:
     autopilot : str
         Where the SMPC's step runs: ``python`` or ``pil`` (the chip in simavr).
     sensing : str
-        What the autopilot reads: ``ideal`` (the true state) or ``estimated`` (the EKF).
+        What the autopilot reads: ``estimated`` (the EKF, the default) or ``ideal`` (the
+        true state).
     tables : CampaignSettings, optional
         A campaign whose ``[plant]``, ``[guidance]``, ``[smpc]`` and ``[qp]`` tables and
         turbulence every flight takes (``campaigns.fly --config``); its mission, runs,
@@ -72,7 +74,7 @@ class VehicleOptions:
     home_item: bool = True
     tables: object = None
     autopilot: str = "python"
-    sensing: str = "ideal"
+    sensing: str = DEFAULT_SENSING
 
 
 @dataclass(frozen=True)

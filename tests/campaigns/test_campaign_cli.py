@@ -66,14 +66,14 @@ def _strip_timing(value):
 
 def _logs_equal_but_timing(a: Path, b: Path) -> None:
     la, lb = read_log(a), read_log(b)
-    assert la.columns == lb.columns == COLUMNS
-    keep = [i for i, c in enumerate(COLUMNS) if c not in TIMING_COLUMNS]
+    assert la.columns == lb.columns and la.columns[:len(COLUMNS)] == COLUMNS
+    keep = [i for i, c in enumerate(la.columns) if c not in TIMING_COLUMNS]
     assert la.data.shape == lb.data.shape
     same = np.array_equal(la.data[:, keep], lb.data[:, keep], equal_nan=True)
     if not same:
         rows, cols = np.nonzero(~np.isclose(la.data[:, keep], lb.data[:, keep], rtol=0,
                                             atol=0, equal_nan=True))
-        first = [(int(r), COLUMNS[keep[c]]) for r, c in zip(rows[:5], cols[:5])]
+        first = [(int(r), la.columns[keep[c]]) for r, c in zip(rows[:5], cols[:5])]
         pytest.fail(f"{a.name} differs from {b.name} at (row, column) {first}")
 
 

@@ -26,7 +26,7 @@ def _settings(**kw):
 
 @pytest.fixture(scope="module")
 def flights():
-    ideal = _settings()
+    ideal = _settings(sensing="ideal")
     est = dataclasses.replace(ideal, sensing="estimated")
     spec = draw_runs(ideal)[0]
     return sil.fly(ideal, spec), sil.fly(est, spec), sil.fly(est, spec)
@@ -100,7 +100,7 @@ def test_a_bad_gps_outage_is_refused(value, words):
     with pytest.raises(SettingsError, match=words):
         _settings(sensing="estimated", gps_outage_s=value)
     with pytest.raises(SettingsError, match="estimated"):
-        _settings(gps_outage_s=(5.0, 5.0))
+        _settings(sensing="ideal", gps_outage_s=(5.0, 5.0))
 
 
 @pytest.mark.slow
@@ -124,7 +124,7 @@ def test_a_bad_sensor_fault_is_one_line_naming_it(text, words):
         _settings(sensing="estimated", sensor_faults=(text,))
     assert "\n" not in str(err.value)
     with pytest.raises(SettingsError, match="estimated"):
-        _settings(sensor_faults=("airspeed_stuck 5",))
+        _settings(sensing="ideal", sensor_faults=("airspeed_stuck 5",))
 
 
 def test_the_faults_act_from_their_start():

@@ -194,13 +194,16 @@ def test_trim_schedule_at_the_known_mass():
 
 
 def test_a_campaign_toml_of_one_table_is_the_papers(tmp_path):
-    """Campaigns written before the other tables and the laws (tests/reference among them)
-    read back as the paper's guidance, the symmetric wind draw and default tables."""
+    """Campaigns written before the other tables, the laws and the sensing key
+    (tests/reference among them) read back as the paper's guidance, the symmetric wind
+    draw, default tables and the true state they flew (the default sensing is now the
+    EKF's)."""
     path = tmp_path / "c.toml"
     path.write_text('[campaign]\nscenario = "x"\nmission_path = "/m.plan"\n')
     settings = load_campaign(path)
     assert (settings.guidance, settings.wind_draw) == ("paper", "symmetric")
-    assert settings == _settings(scenario="x", mission_path="/m.plan")
+    assert settings == _settings(scenario="x", mission_path="/m.plan", sensing="ideal")
+    assert _settings(scenario="x", mission_path="/m.plan").sensing == "estimated"
     assert _settings(guidance="l1").resume_conflicts(_settings()) == ["guidance"]
 
 

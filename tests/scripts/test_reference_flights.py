@@ -28,7 +28,7 @@ def test_committed_references_are_small_complete_and_pass_against_themselves(cap
                                    settings_for_checkout)
 
     refs = reference_folders(REFERENCE_DIR)
-    assert [r.name for r in refs] == sorted(s.name for s in SHORT_MISSIONS)
+    assert [r.name for r in refs] == sorted(s.reference_name for s in SHORT_MISSIONS)
     size = sum(p.stat().st_size for p in REFERENCE_DIR.rglob("*") if p.is_file())
     assert size < 1_000_000, f"references are {size} bytes"
     for ref in refs:
