@@ -210,10 +210,15 @@ def main(argv: list[str] | None = None) -> int:
                      if args.mavlink is not None else None)
         result = run_campaign(settings, out, workers=args.workers, dask_client=client,
                               telemetry=telemetry)
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted; the runs on disk are kept: rerun with --out {out} "
-              "to resume", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as stop:
+        from campaigns.records import completed_indices
+        from campaigns.stopping import exit_code_of
+
+        kept = len(completed_indices(out, settings.runs))
+        print(f"{PROG}: stopped by {getattr(stop, 'signal_name', 'SIGINT')}; {kept} of "
+              f"{settings.runs} runs kept in {out}: rerun with --out {out} to resume",
+              file=sys.stderr)
+        return exit_code_of(stop)
     finally:
         if client is not None:
             client.close()

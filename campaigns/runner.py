@@ -25,6 +25,7 @@ from campaigns.progress import Progress
 from campaigns.records import COMPLETED, FAILED, RunRecord, completed_indices, run_paths
 from campaigns.records import write_summary
 from campaigns.settings import CampaignSettings
+from campaigns.stopping import end_children, start_worker, stop_on_signals
 
 __all__ = ["TelemetryRequest", "RunOutcome", "execute_run", "longest_first", "run_campaign",
            "CampaignResult", "KILL_AFTER_RUNS_ENV", "KILLED_EXIT"]
@@ -228,6 +229,49 @@ def longest_first(specs) -> list:
     return sorted(specs, key=lambda spec: (spec.speed_scale, spec.index))
 
 
+def _fly_on_dask(client, settings, todo, telemetry, design, autopilot_for, store) -> None:
+    """The runs on a Dask cluster; a stop cancels the futures not yet stored."""
+    from distributed import as_completed as dask_as_completed
+
+    shipped = None if design is None else client.scatter(design, broadcast=True, hash=False)
+    todo = longest_first(todo)
+    futures = client.map(execute_run, [settings] * len(todo), todo, [telemetry] * len(todo),
+                         [shipped] * len(todo), [autopilot_for] * len(todo), pure=False)
+    try:
+        for future in dask_as_completed(futures):
+            store(future.result())
+    except BaseException:
+        client.cancel(futures)
+        raise
+
+
+def _fly_in_pool(n: int, settings, todo, telemetry, design, autopilot_for, store) -> None:
+    """The runs on a pool of ``n`` processes, the slowest first. Each worker starts with the
+    main process's design and watches it (:func:`campaigns.stopping.start_worker`); a stop
+    (a signal, an error) cancels the runs not started and ends the workers."""
+    from campaigns.sil import loop as sil
+
+    pool = ProcessPoolExecutor(max_workers=n, initializer=start_worker,
+                               initargs=(os.getpid(), sil.install_design, (settings, design)))
+    try:
+        futures = {pool.submit(execute_run, settings, spec, telemetry,
+                               autopilot_for=autopilot_for): spec
+                   for spec in longest_first(todo)}
+        for future in as_completed(futures):
+            spec = futures[future]
+            try:
+                outcome = future.result()
+            except Exception as exc:  # noqa: BLE001 - the worker process died
+                outcome = RunOutcome(RunRecord(spec, FAILED, f"worker died: {exc!r}",
+                                               extra={"loop_steps": None}), None)
+            store(outcome)
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        end_children()
+        raise
+    pool.shutdown(wait=True)
+
+
 def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: int = 0,
                  dask_client=None, telemetry: TelemetryRequest | None = None,
                  progress_stream=None, autopilot_for=None) -> CampaignResult:
@@ -250,6 +294,12 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
         ``autopilot_for(settings, spec)`` returns the autopilot of a run or None for the
         campaign's own (:func:`execute_run`); it must pickle to reach pool or Dask
         workers. Tests use it to fly a double that makes one run's plant depart.
+
+    Raises
+    ------
+    campaigns.stopping.CampaignStopped
+        On SIGTERM or SIGINT (a ``KeyboardInterrupt``): the workers are ended first, the
+        runs already stored stay, no summary is written; a rerun resumes.
     """
     out_dir = Path(out_dir)
     (out_dir / "runs").mkdir(parents=True, exist_ok=True)
@@ -266,37 +316,16 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, *, workers: in
     progress = Progress(settings.runs, skipped=len(done), stream=progress_stream)
     store = _Storer(out_dir, progress)
     try:
-        if dask_client is not None:
-            from distributed import as_completed as dask_as_completed
-
-            shipped = (None if design is None
-                       else dask_client.scatter(design, broadcast=True, hash=False))
-            todo = longest_first(todo)
-            futures = dask_client.map(execute_run, [settings] * len(todo), todo,
-                                      [telemetry] * len(todo), [shipped] * len(todo),
-                                      [autopilot_for] * len(todo), pure=False)
-            for future in dask_as_completed(futures):
-                store(future.result())
-        elif (workers or default_workers()) == 1 or len(todo) <= 1:
-            for spec in todo:
-                store(execute_run(settings, spec, telemetry, autopilot_for=autopilot_for))
-        else:
-            n = min(workers or default_workers(), len(todo))
-            todo = longest_first(todo)
-            # each worker starts with the main process's design (sil is imported: todo)
-            with ProcessPoolExecutor(max_workers=n, initializer=sil.install_design,
-                                     initargs=(settings, design)) as pool:
-                futures = {pool.submit(execute_run, settings, spec, telemetry,
-                                       autopilot_for=autopilot_for): spec
-                           for spec in todo}
-                for future in as_completed(futures):
-                    spec = futures[future]
-                    try:
-                        outcome = future.result()
-                    except Exception as exc:  # noqa: BLE001 - the worker process died
-                        outcome = RunOutcome(RunRecord(spec, FAILED, f"worker died: {exc!r}",
-                                                       extra={"loop_steps": None}), None)
-                    store(outcome)
+        with stop_on_signals():
+            if dask_client is not None:
+                _fly_on_dask(dask_client, settings, todo, telemetry, design, autopilot_for,
+                             store)
+            elif (workers or default_workers()) == 1 or len(todo) <= 1:
+                for spec in todo:
+                    store(execute_run(settings, spec, telemetry, autopilot_for=autopilot_for))
+            else:
+                _fly_in_pool(min(workers or default_workers(), len(todo)), settings, todo,
+                             telemetry, design, autopilot_for, store)
     finally:
         progress.close()
     summary = write_summary(out_dir, settings)
