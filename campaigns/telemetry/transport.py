@@ -3,7 +3,8 @@
 A link with no ground station, a ground station that leaves and comes back, and garbage on
 the link never touch the simulation: every send is non-blocking and a failed one is
 counted and dropped (:meth:`Transport.send`), unparsable bytes are dropped by pymavlink's
-parser, and a receive that fails ends the current poll (:class:`LinkBroken`). pymavlink's
+parser (on UDP, each datagram is parsed on its own: a bad frame never swallows the next
+datagram's bytes), and a receive that fails ends the current poll (:class:`LinkBroken`). pymavlink's
 TCP client would reconnect inside its send and receive calls, sleeping a second between
 attempts; here it does not (:class:`TcpRedial` dials again between the flight's steps).
 """
@@ -13,6 +14,7 @@ from __future__ import annotations
 import socket
 import struct
 import time
+from collections import deque
 
 from campaigns.telemetry.mavlink import mavutil
 
@@ -26,6 +28,14 @@ _STATUSTEXT_CHUNK = 50
 
 #: pymavlink schemes on which the vehicle listens (a campaign's runs need a port each).
 LISTENING_SCHEMES = ("udpin", "udp", "tcpin")
+
+
+def _reset_parser(parser) -> None:
+    """Empty pymavlink's parser: its buffer and the length of the frame it expects."""
+    parser.buf = bytearray()
+    parser.buf_index = 0
+    parser.expected_length = mavutil.mavlink.HEADER_LEN_V1 + 2
+    parser.have_prefix_error = False
 
 
 class LinkBroken(Exception):
@@ -145,6 +155,7 @@ class Transport:
         self.send_errors = 0
         self.received = 0
         self._text_id = 0
+        self._pending: deque = deque()
 
     def send(self, fn, *args) -> None:
         """Call the pymavlink sender ``fn`` with ``args``; a failure is counted and dropped."""
@@ -187,12 +198,35 @@ class Transport:
             The receive failed.
         """
         try:
-            message = self.connection.recv_match(blocking=False)
+            if isinstance(self.connection, mavutil.mavudp):
+                message = self._next_of_datagrams()
+            else:
+                message = self.connection.recv_match(blocking=False)
         except Exception as error:  # noqa: BLE001 - a broken datagram or a reset connection
             raise LinkBroken(str(error)) from error
         if message is not None:
             self.received += 1
         return message
+
+    def _next_of_datagrams(self):
+        """UDP: each datagram parsed on its own. A MAVLink frame never spans datagrams, so
+        what one leaves unparsed (a truncated frame, garbage that starts like a header) is
+        dropped before the next is read; a stream parser would wait for the rest of that
+        "frame" in the next datagrams and swallow their commands."""
+        if self._pending:
+            return self._pending.popleft()
+        data = self.connection.recv()
+        if not data:
+            return None
+        parser = self.connection.mav
+        _reset_parser(parser)
+        message = parser.parse_char(data)
+        while message is not None:
+            self.connection.post_message(message)
+            self._pending.append(message)
+            message = parser.parse_char(b"")
+        _reset_parser(parser)
+        return self._pending.popleft() if self._pending else None
 
     def close(self) -> None:
         """Close the connection."""
