@@ -34,6 +34,7 @@ import time
 
 from campaigns.sil.flight_modes import DEFAULT_LOITER_RADIUS_M, FlightMode
 from campaigns.telemetry import commands
+from campaigns.telemetry.failsafes import Failsafes
 from campaigns.telemetry.mavlink import mavlink
 from campaigns.telemetry.mission_protocol import MissionProtocol
 from campaigns.telemetry.parameter_protocol import ParameterProtocol
@@ -113,6 +114,8 @@ class VehicleLink:
         self.mission_protocol = MissionProtocol(self, self.transport)
         self.streams = TelemetryStreams(self, self.transport)
         self.refused = 0
+        #: the failsafes of a commandable flight (:mod:`campaigns.telemetry.failsafes`)
+        self.failsafes = Failsafes(self)
         self._peers: set[tuple[int, int]] = set()
         self._last_refusal = ("", 0.0)
         self._routes = self._answers()
@@ -302,6 +305,7 @@ class VehicleLink:
         kind = message.get_type()
         if kind == "BAD_DATA" or not self._for_us(message):
             return
+        self.failsafes.heard(message)
         component = getattr(message, "target_component", COMPONENT_ID)
         if component not in (0, COMPONENT_ID):
             return

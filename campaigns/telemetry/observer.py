@@ -104,4 +104,6 @@ class TelemetryObserver:
             self._reached += 1
             self.link.item_reached(event.waypoint, event.waypoint == last and reference.done)
         self.link.publish(self.sample(state, reference, phi_ref_rad))
+        if self.navigator is not None:
+            self.link.failsafes.check(state.battery_soc_pct)
         self.samples += 1

@@ -16,7 +16,14 @@ name               setting                  unit   range           what it does
 ``NAV_TURN_RATE``  turn_rate_limit_dps      deg/s  2 .. 40         heading reference turn rate
 ``ROLL_LIMIT_DEG`` bank_limit_deg           deg    10 .. 45        bank reference limit
 ``NAV_ROLL_RATE``  bank_rate_limit_dps      deg/s  2 .. 60         bank reference rate limit
+``FS_GCS_TIMEOUT`` failsafe                 s      0 .. 120        no GCS heartbeat for it: act (0: off)
+``FS_GCS_ACTION``  failsafe                 -      0 .. 2          0 continue, 1 RTL, 2 LOITER
+``BATT_LOW_PCT``   failsafe                 %      0 .. 100        charge at or below: RTL (0: off)
+``BATT_CRT_PCT``   failsafe                 %      0 .. 100        charge at or below: loiter home
 =================  =======================  =====  ==============  =========================
+
+The failsafes' parameters are the vehicle's (:mod:`campaigns.telemetry.failsafes`), not the
+guidance's: their defaults are :data:`FAILSAFE_DEFAULTS`.
 
 A value inside its range may still be refused when it does not fit the others or the
 mission (the guidance settings' own checks: a turn rate the bank limit cannot reach at the
@@ -30,10 +37,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["PARAMETERS", "ParameterSpec", "ParameterTable", "LOITER_RADIUS"]
+__all__ = ["PARAMETERS", "ParameterSpec", "ParameterTable", "LOITER_RADIUS",
+           "FAILSAFE_DEFAULTS"]
 
 #: The pseudo-field of the loiter radius (a setting of the flight modes, not the guidance).
 LOITER_RADIUS = "loiter_radius_m"
+#: The failsafes' parameters and their defaults: ArduPlane's FS_GCS_TIMEOUT 5 s, RTL on a
+#: lost link (FS_GCS_ENABL / FS_LONG_ACTN), the low and critical battery at 20 % and 10 %.
+FAILSAFE_DEFAULTS = {"FS_GCS_TIMEOUT": 5.0, "FS_GCS_ACTION": 1.0, "BATT_LOW_PCT": 20.0,
+                     "BATT_CRT_PCT": 10.0}
+#: The pseudo-field of the vehicle's failsafe parameters.
+FAILSAFE = "failsafe"
 
 
 @dataclass(frozen=True)
@@ -64,10 +78,18 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   "bank-angle reference limit"),
     ParameterSpec("NAV_ROLL_RATE", "bank_rate_limit_dps", "deg/s", 2.0, 60.0,
                   "bank-angle reference rate limit"),
+    ParameterSpec("FS_GCS_TIMEOUT", FAILSAFE, "s", 0.0, 120.0,
+                  "no ground-station heartbeat for this long: FS_GCS_ACTION (0: off)"),
+    ParameterSpec("FS_GCS_ACTION", FAILSAFE, "-", 0.0, 2.0,
+                  "on a lost ground station: 0 continue, 1 RTL, 2 LOITER"),
+    ParameterSpec("BATT_LOW_PCT", FAILSAFE, "%", 0.0, 100.0,
+                  "charge at or below it: RTL (0: off)"),
+    ParameterSpec("BATT_CRT_PCT", FAILSAFE, "%", 0.0, 100.0,
+                  "charge at or below it: loiter at home (0: off)"),
 )
 
 _BY_NAME = {spec.name: spec for spec in PARAMETERS}
-_BY_SETTING = {spec.setting: spec for spec in PARAMETERS}
+_BY_SETTING = {spec.setting: spec for spec in PARAMETERS if spec.setting != FAILSAFE}
 
 
 class ParameterTable:
@@ -95,8 +117,10 @@ class ParameterTable:
 
     @classmethod
     def from_settings(cls, settings, loiter_radius_m: float) -> ParameterTable:
-        """The values of ``settings`` (a GuidanceSettings) and the loiter radius."""
+        """The values of ``settings`` (a GuidanceSettings), the loiter radius and the
+        failsafes' defaults."""
         return cls({spec.name: (loiter_radius_m if spec.setting == LOITER_RADIUS
+                                else FAILSAFE_DEFAULTS[spec.name] if spec.setting == FAILSAFE
                                 else getattr(settings, spec.setting)) for spec in PARAMETERS})
 
     @property
@@ -120,6 +144,8 @@ class ParameterTable:
         spec = _BY_NAME[name]
         if not math.isfinite(value):
             return f"{name} {value!r}: not a finite number"
+        if spec.unit == "-" and value != round(value):
+            return f"{name} {value:g}: expected a whole number"
         if not spec.low <= value <= spec.high:
             return (f"{name} {value:g} {spec.unit} outside [{spec.low:g}, {spec.high:g}] "
                     f"{spec.unit}")
@@ -129,7 +155,7 @@ class ParameterTable:
         """The GuidanceSettings fields the values give (with ``overrides`` by name)."""
         values = dict(self.values, **(overrides or {}))
         return {spec.setting: values[spec.name] for spec in PARAMETERS
-                if spec.setting != LOITER_RADIUS}
+                if spec.setting not in (LOITER_RADIUS, FAILSAFE)}
 
     def loiter_radius_m(self, overrides: dict[str, float] | None = None) -> float:
         """The loiter radius the values give (with ``overrides`` by name), m."""
@@ -140,5 +166,6 @@ class ParameterTable:
     def explain(reason: str) -> str:
         """``reason`` with setting names replaced by the parameters that stand for them."""
         for spec in PARAMETERS:
-            reason = reason.replace(spec.setting, spec.name)
+            if spec.setting != FAILSAFE:
+                reason = reason.replace(spec.setting, spec.name)
         return reason

@@ -164,6 +164,9 @@ def test_a_pool_starts_the_slowest_aircraft_first(monkeypatch, tmp_path):
         def __exit__(self, *exc):
             return False
 
+        def shutdown(self, wait=True, cancel_futures=False):
+            pass
+
         def submit(self, fn, settings, spec, telemetry, autopilot_for=None):
             submitted.append(spec.index)
             future = Future()

@@ -472,7 +472,7 @@ def test_mavproxy_loads_a_wpl_file_changes_a_parameter_and_flies_rtl(tmp_path):
     mavproxy = MAVProxy(port, tmp_path)
     try:
         mavproxy.wait_for("Detected vehicle 1:1", 60.0)
-        mavproxy.wait_for("Received 7 parameters")
+        mavproxy.wait_for("Received 11 parameters")
         mavproxy.command(f"wp load {wpl}")
         mavproxy.wait_for("Got MISSION_ACK: TYPE_MISSION: ACCEPTED")
         mavproxy.wait_for("ARMED")
