@@ -3,6 +3,7 @@ or critical battery switch a commandable flight, once each, and say why."""
 
 from __future__ import annotations
 
+import time
 from types import SimpleNamespace
 
 import pytest
@@ -12,6 +13,7 @@ from campaigns.telemetry.failsafes import Failsafes
 from campaigns.telemetry.mavlink import mavlink
 from campaigns.telemetry.parameters import ParameterTable
 from guidance.settings import GuidanceSettings
+from .loopback import free_udp_port
 
 
 class _Navigator:
@@ -108,3 +110,88 @@ def test_the_failsafe_parameters_are_checked():
     assert "outside" in table.check_range("BATT_LOW_PCT", 120.0)
     assert table.check_range("FS_GCS_TIMEOUT", 0.0) == ""
     assert "FS_GCS_TIMEOUT" in table.names and len(table) == 11
+
+
+# ------------------------------------------------------- with the vehicle (campaigns.fly)
+
+def _beating(gcs, seconds: float) -> None:
+    """Listen for ``seconds``, sending a ground station's heartbeat every second."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        gcs.send("heartbeat", mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        gcs.pump(min(1.0, max(end - time.monotonic(), 0.01)))
+
+
+@pytest.mark.integration
+@pytest.mark.slow
+def test_a_ground_station_that_stops_its_heartbeats_sees_rtl_after_the_timeout():
+    from .test_telemetry import GroundStation, finish, start_vehicle
+
+    port = free_udp_port()
+    gcs = GroundStation(port)
+    vehicle = start_vehicle(f"udpout:127.0.0.1:{port}", "--scenario", "paddy", "--speedup",
+                            "10", "--sensing", "ideal", "--max-sim-time", "300")
+    try:
+        gcs.wait("HEARTBEAT", 60.0, where=lambda m: m.custom_mode == 10)     # AUTO
+        _beating(gcs, 3.0)
+        silent = time.monotonic()
+        text = gcs.wait("STATUSTEXT", 15.0, where=lambda m: "no ground station" in m.text)
+        waited = time.monotonic() - silent
+        assert text.text == "failsafe: no ground station heartbeat for 5 s: RTL"
+        assert 4.0 < waited < 8.0, waited
+        gcs.wait("HEARTBEAT", 5.0, where=lambda m: m.custom_mode == 11)      # RTL
+        _beating(gcs, 2.0)                                                   # back: RTL stays
+        beats = [m.custom_mode for m in gcs.of("HEARTBEAT")[-3:]]
+        assert beats == [11, 11, 11], beats
+        assert gcs.command("COMPONENT_ARM_DISARM", 0, 21196) == mavlink.MAV_RESULT_ACCEPTED
+        code, _, err = finish(vehicle, gcs=gcs)
+    finally:
+        vehicle.kill()
+        gcs.close()
+    assert code == 0, err
+
+
+@pytest.mark.integration
+@pytest.mark.slow
+def test_a_small_battery_sends_the_aircraft_home_at_20_percent_and_it_circles_there(tmp_path):
+    """Urban with a 1,500 mAh battery: RTL at 20 %, the loiter at home at 10 %, with charge
+    left when the flight ends."""
+    import dataclasses
+    import math
+
+    from aircraft.battery import BatteryParameters
+    from campaigns.scenarios import resolve_scenario
+    from campaigns.settings import CampaignPlantSettings, CampaignSettings
+
+    from .test_telemetry import GroundStation, finish, start_vehicle
+
+    plant = CampaignPlantSettings(battery=dataclasses.replace(BatteryParameters(),
+                                                              capacity_mah=1500.0))
+    config = tmp_path / "small_battery.toml"
+    config.write_text(CampaignSettings(scenario="urban", mission_path=str(
+        resolve_scenario("urban").path), plant=plant).to_toml())
+    port = free_udp_port()
+    gcs = GroundStation(port)
+    vehicle = start_vehicle(f"udpout:127.0.0.1:{port}", "--scenario", "urban", "--speedup",
+                            "100", "--sensing", "ideal", "--max-sim-time", "1200",
+                            "--config", str(config))
+    try:
+        low = gcs.wait("STATUSTEXT", 120.0, where=lambda m: "battery low" in m.text)
+        gcs.wait("HEARTBEAT", 5.0, where=lambda m: m.custom_mode == 11)
+        critical = gcs.wait("STATUSTEXT", 120.0, where=lambda m: "battery critical" in m.text)
+        gcs.command("REQUEST_MESSAGE", mavlink.MAVLINK_MSG_ID_HOME_POSITION)
+        home = gcs.wait("HOME_POSITION", 10.0)
+        code, _, err = finish(vehicle, gcs=gcs)
+    finally:
+        vehicle.kill()
+        gcs.close()
+    assert code == 0, err
+    assert low.text == "failsafe: battery low 20 %: RTL"
+    assert critical.text == "failsafe: battery critical 10 %: loiter at home"
+    last = gcs.of("GLOBAL_POSITION_INT")[-1]
+    battery = gcs.of("BATTERY_STATUS")[-1]
+    assert 0 < battery.battery_remaining <= 10
+    north = (last.lat - home.latitude) / 1e7 * 111_132.0
+    east = (last.lon - home.longitude) / 1e7 * 111_132.0 * math.cos(math.radians(
+        home.latitude / 1e7))
+    assert math.hypot(north, east) < 300.0          # on the circle at home
