@@ -296,8 +296,12 @@ class TelemetryStreams:
         left_j = s.battery_remaining_pct / 100.0 * s.battery_energy_j
         # time left at the present power draw; 0 is "not known" in the message
         time_left_s = int(min(left_j / power_w, 2**31 - 1)) if power_w > 1e-3 else 0
-        state = (mavlink.MAV_BATTERY_CHARGE_STATE_CRITICAL if remaining < 10
-                 else mavlink.MAV_BATTERY_CHARGE_STATE_LOW if remaining < 20
+        # the failsafes' thresholds (BATT_CRT_PCT, BATT_LOW_PCT; 0: that state is off)
+        values = self.vehicle.parameters.values
+        low, critical = values["BATT_LOW_PCT"], values["BATT_CRT_PCT"]
+        pct = s.battery_remaining_pct
+        state = (mavlink.MAV_BATTERY_CHARGE_STATE_CRITICAL if 0 < critical and pct <= critical
+                 else mavlink.MAV_BATTERY_CHARGE_STATE_LOW if 0 < low and pct <= low
                  else mavlink.MAV_BATTERY_CHARGE_STATE_OK)
         cells = [min(max(voltage_mv, 0), 65534)] + [65535] * 9
         consumed_mah = (int(round(s.battery_consumed_j / s.battery_voltage_v / 3.6))

@@ -191,6 +191,7 @@ def test_a_small_battery_sends_the_aircraft_home_at_20_percent_and_it_circles_th
     last = gcs.of("GLOBAL_POSITION_INT")[-1]
     battery = gcs.of("BATTERY_STATUS")[-1]
     assert 0 < battery.battery_remaining <= 10
+    assert battery.charge_state == mavlink.MAV_BATTERY_CHARGE_STATE_CRITICAL   # BATT_CRT_PCT
     north = (last.lat - home.latitude) / 1e7 * 111_132.0
     east = (last.lon - home.longitude) / 1e7 * 111_132.0 * math.cos(math.radians(
         home.latitude / 1e7))
