@@ -240,7 +240,9 @@ class CampaignSettings:
     gps_outage_s: tuple[float, ...] = ()
     sensor_faults: tuple[str, ...] = ()
 
-    def _check_autopilot(self) -> None:
+    def _check_sensing(self) -> None:
+        from campaigns.sil.sensor_faults import parse_fault
+
         if self.sensing not in SENSING:
             raise SettingsError(f"sensing (--sensing): expected one of {', '.join(SENSING)}, "
                                 f"got {self.sensing!r}")
@@ -254,11 +256,6 @@ class CampaignSettings:
         if outage and self.sensing != "estimated":
             raise SettingsError("gps_outage_s: a GPS outage needs sensing = \"estimated\"")
         object.__setattr__(self, "gps_outage_s", tuple(float(v) for v in outage))
-        self._check_faults()
-
-    def _check_faults(self) -> None:
-        from campaigns.sil.sensor_faults import parse_fault
-
         faults = self.sensor_faults
         if not isinstance(faults, list | tuple) or not all(isinstance(f, str) for f in faults):
             raise SettingsError(f"sensor_faults: expected a list of strings such as "
@@ -271,6 +268,8 @@ class CampaignSettings:
         if faults and self.sensing != "estimated":
             raise SettingsError("sensor_faults: sensor faults need sensing = \"estimated\"")
         object.__setattr__(self, "sensor_faults", tuple(faults))
+
+    def _check_autopilot(self) -> None:
         if self.autopilot not in AUTOPILOTS:
             raise SettingsError(f"autopilot (--autopilot): expected one of "
                                 f"{', '.join(AUTOPILOTS)}, got {self.autopilot!r}")
@@ -344,6 +343,7 @@ class CampaignSettings:
             object.__setattr__(self, "smpc", self.smpc.replace(dt_s=self.controller_dt_s))
         if self.controller == "lqmpc" and self.qp == QPSettings():
             object.__setattr__(self, "qp", LQMPC_QP)
+        self._check_sensing()
         self._check_autopilot()
 
     # ------------------------------------------------------------------ TOML

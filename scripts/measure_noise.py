@@ -28,6 +28,7 @@ from aircraft.residuals import (
 from aircraft.trim import TrimError
 from aircraft.wind import TURBULENCE_TYPES
 from campaigns.cli import OneLineParser, fail, positive_float, scale_factor
+from campaigns.settings import SENSING
 
 PROG = "measure_noise.py"
 _DEFAULTS = ResidualFlightSettings()
@@ -82,7 +83,7 @@ def _parser() -> OneLineParser:
         default=_DEFAULTS.excitation_elevator, help="half-width, normalized travel")
     add("--excitation-aileron", type=_non_negative_float,
         default=_DEFAULTS.excitation_aileron, help="half-width, normalized travel")
-    add("--sensing", choices=("ideal", "estimated"), default="ideal",
+    add("--sensing", choices=SENSING, default="ideal",
         help="the true state (ideal) or the EKF's estimate from the sensor models")
     add("--json", action="store_true", help="print one JSON record")
     return parser
@@ -90,7 +91,8 @@ def _parser() -> OneLineParser:
 
 def _print_table(result: ResidualMeasurement) -> None:
     s = result.settings
-    print(f"{result.sensing} state: {result.samples} samples of {s.dt_s:g} s after {s.warmup_s:g} s warm-up; "
+    print(f"{result.sensing} state: {result.samples} samples of {s.dt_s:g} s after "
+          f"{s.warmup_s:g} s warm-up; "
           f"{s.turbulence} W20 {s.turbulence_wind_20ft_mps:g} m/s, wind {s.wind_mps:g} m/s "
           f"toward {s.wind_toward_deg:g} deg, heading {s.heading_deg:g} deg; seed {s.seed} "
           f"(turbulence seed {result.turbulence_seed}); scales mass {s.mass_scale:g}, "

@@ -5,8 +5,9 @@ models (``sensing = "estimated"``).
 :class:`EstimatedSensing` samples every sensor of :mod:`aircraft.sensors` from the plant's
 truth each 0.1 s block (the IMU at every 0.01 s step of the block, through
 ``Plant.record_imu``; GPS at 5 Hz with its latency; barometer, pitot and magnetometer as the
-average of their readings in the block, at their own rates), runs :class:`~smpc_autopilot.estimation.NavigationEKF` on them (prediction on the
-block's IMU increments, then the updates) and returns the plant state with the estimated
+average of their readings in the block, at their own rates), runs
+:class:`~smpc_autopilot.estimation.NavigationEKF` on them (prediction on the block's IMU
+increments, then the updates) and returns the plant state with the estimated
 fields in place of the true ones (:data:`ESTIMATED_FIELDS`); the flight's log keeps the
 truth and writes the estimate beside it. The filter starts at the true state, as after an
 alignment on the ground; the sensors are seeded from the run's seed.
@@ -48,6 +49,7 @@ class EstimatedSensing:
                  sensor_faults: tuple = (), sensors=None):
         from aircraft.sensors import (Barometer, Gps, Imu, Magnetometer, PitotAirspeed,
                                       SensorParameters, sensor_generators)
+        from campaigns.sil.sensor_faults import FaultSchedule
         from smpc_autopilot.estimation import EKFSettings, NavigationEKF
 
         params = sensors if sensors is not None else SensorParameters()
@@ -61,8 +63,6 @@ class EstimatedSensing:
         #: (start, end) of the GPS outage, s (none: an empty window)
         self.outage = ((gps_outage_s[0], gps_outage_s[0] + gps_outage_s[1]) if gps_outage_s
                        else (0.0, 0.0))
-        from campaigns.sil.sensor_faults import FaultSchedule
-
         self.faults = FaultSchedule(sensor_faults)
         plant.record_imu()
         s = plant.state
@@ -139,13 +139,12 @@ def navigation_nees(ekf, truth) -> float:
     """The normalized estimation error squared of attitude, velocity and position (9 dof)
     against the filter's covariance: ``e' P^-1 e``, the attitude error the small rotation
     ``R_est R_true'`` in the navigation frame (the filter's own error convention)."""
-    from smpc_autopilot.estimation.ekf import quaternion_from_euler, quaternion_to_rotation
+    from smpc_autopilot.estimation.ekf import (attitude_error, quaternion_from_euler,
+                                               quaternion_to_rotation)
 
     R_true = quaternion_to_rotation(quaternion_from_euler(truth.phi_rad, truth.theta_rad,
                                                           truth.psi_rad))
-    E = ekf.R @ R_true.T
-    angle = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
-    err = np.concatenate([angle, ekf.v - [truth.v_north_mps, truth.v_east_mps,
+    err = np.concatenate([attitude_error(ekf.R, R_true), ekf.v - [truth.v_north_mps, truth.v_east_mps,
                                           truth.v_down_mps],
                           ekf.p - [truth.north_m, truth.east_m, -truth.h_m]])
     return float(err @ np.linalg.solve(ekf.P[:9, :9], err))

@@ -25,10 +25,20 @@ import time
 from campaigns.sil.flight_modes import FlightMode
 from campaigns.telemetry.mavlink import mavlink
 
-__all__ = ["Failsafes", "GCS_ACTIONS"]
+__all__ = ["Failsafes", "GCS_ACTIONS", "battery_stage"]
 
 #: ``FS_GCS_ACTION``'s values.
 GCS_ACTIONS = {0: None, 1: FlightMode.RTL, 2: FlightMode.LOITER}
+
+
+def battery_stage(battery_pct: float, values: dict) -> int:
+    """0 (charge above both), 1 (at or below ``BATT_LOW_PCT``), 2 (at or below
+    ``BATT_CRT_PCT``); a threshold at 0 is off. The failsafe and ``BATTERY_STATUS``'s
+    charge state read the same stage."""
+    critical, low = values["BATT_CRT_PCT"], values["BATT_LOW_PCT"]
+    if 0 < critical and battery_pct <= critical:
+        return 2
+    return 1 if 0 < low and battery_pct <= low else 0
 
 
 class Failsafes:
@@ -71,15 +81,15 @@ class Failsafes:
             self._act("gcs", mode, f"failsafe: no ground station heartbeat for {timeout:g} s: "
                       f"{mode.name if mode is not None else 'mission continues'}",
                       mavlink.MAV_SEVERITY_CRITICAL)
-        low, critical = values["BATT_LOW_PCT"], values["BATT_CRT_PCT"]
-        if self.battery_stage < 2 and critical > 0 and battery_pct <= critical:
-            self.battery_stage = 2
-            self._act("battery", FlightMode.RTL, f"failsafe: battery critical "
-                      f"{battery_pct:.0f} %: loiter at home", mavlink.MAV_SEVERITY_CRITICAL)
-        elif self.battery_stage < 1 and low > 0 and battery_pct <= low:
-            self.battery_stage = 1
-            self._act("battery", FlightMode.RTL, f"failsafe: battery low {battery_pct:.0f} %: "
-                      "RTL", mavlink.MAV_SEVERITY_WARNING)
+        stage = battery_stage(battery_pct, values)
+        if stage > self.battery_stage:
+            self.battery_stage = stage
+            if stage == 2:
+                self._act("battery", FlightMode.RTL, f"failsafe: battery critical "
+                          f"{battery_pct:.0f} %: loiter at home", mavlink.MAV_SEVERITY_CRITICAL)
+            else:
+                self._act("battery", FlightMode.RTL, f"failsafe: battery low "
+                          f"{battery_pct:.0f} %: RTL", mavlink.MAV_SEVERITY_WARNING)
 
     def _act(self, kind: str, mode: FlightMode | None, text: str, severity: int) -> None:
         navigator = self.link.navigator

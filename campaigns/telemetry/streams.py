@@ -34,12 +34,16 @@ from dataclasses import dataclass
 
 from campaigns.sil.flight_modes import FlightMode
 from campaigns.telemetry import missions
+from campaigns.telemetry.failsafes import battery_stage
 from campaigns.telemetry.mavlink import mavlink
 from campaigns.telemetry.modes import CUSTOM_MODES, MODE_NAMES, STANDARD_MODES, base_mode
 
 __all__ = ["Pacer", "TelemetrySample", "TelemetryStreams"]
 
 _HOME_EVERY_S = 5.0
+#: ``BATTERY_STATUS``'s charge state of each battery stage (:func:`battery_stage`).
+_CHARGE_STATES = (mavlink.MAV_BATTERY_CHARGE_STATE_OK, mavlink.MAV_BATTERY_CHARGE_STATE_LOW,
+                  mavlink.MAV_BATTERY_CHARGE_STATE_CRITICAL)
 _SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
             | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG
             | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
@@ -296,13 +300,9 @@ class TelemetryStreams:
         left_j = s.battery_remaining_pct / 100.0 * s.battery_energy_j
         # time left at the present power draw; 0 is "not known" in the message
         time_left_s = int(min(left_j / power_w, 2**31 - 1)) if power_w > 1e-3 else 0
-        # the failsafes' thresholds (BATT_CRT_PCT, BATT_LOW_PCT; 0: that state is off)
-        values = self.vehicle.parameters.values
-        low, critical = values["BATT_LOW_PCT"], values["BATT_CRT_PCT"]
-        pct = s.battery_remaining_pct
-        state = (mavlink.MAV_BATTERY_CHARGE_STATE_CRITICAL if 0 < critical and pct <= critical
-                 else mavlink.MAV_BATTERY_CHARGE_STATE_LOW if 0 < low and pct <= low
-                 else mavlink.MAV_BATTERY_CHARGE_STATE_OK)
+        # the failsafes' stage (BATT_LOW_PCT, BATT_CRT_PCT)
+        state = _CHARGE_STATES[battery_stage(s.battery_remaining_pct,
+                                             self.vehicle.parameters.values)]
         cells = [min(max(voltage_mv, 0), 65534)] + [65535] * 9
         consumed_mah = (int(round(s.battery_consumed_j / s.battery_voltage_v / 3.6))
                         if s.battery_voltage_v > 0 else -1)  # mAh from J at the present voltage

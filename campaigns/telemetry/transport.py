@@ -4,9 +4,9 @@ A link with no ground station, a ground station that leaves and comes back, and 
 the link never touch the simulation: every send is non-blocking and a failed one is
 counted and dropped (:meth:`Transport.send`), unparsable bytes are dropped by pymavlink's
 parser (on UDP, each datagram is parsed on its own: a bad frame never swallows the next
-datagram's bytes), and a receive that fails ends the current poll (:class:`LinkBroken`). pymavlink's
-TCP client would reconnect inside its send and receive calls, sleeping a second between
-attempts; here it does not (:class:`TcpRedial` dials again between the flight's steps).
+datagram's bytes), and a receive that fails ends the current poll (:class:`LinkBroken`).
+pymavlink's TCP client would reconnect inside its send and receive calls, sleeping a second
+between attempts; here it does not (:class:`TcpRedial` dials again between the flight's steps).
 """
 
 from __future__ import annotations

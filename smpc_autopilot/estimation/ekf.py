@@ -59,7 +59,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["EKFSettings", "NavigationEKF", "error_jacobian", "quaternion_to_rotation",
-           "euler_from_rotation", "rotation_exp", "N_ERROR_STATES"]
+           "euler_from_rotation", "rotation_exp", "attitude_error", "N_ERROR_STATES"]
 
 GRAVITY_MPS2 = 9.80665
 N_ERROR_STATES = 19
@@ -140,6 +140,14 @@ def quaternion_from_euler(phi: float, theta: float, psi: float) -> np.ndarray:
     cy, sy = math.cos(psi / 2), math.sin(psi / 2)
     return np.array([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
                      cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy])
+
+
+def attitude_error(R_est: np.ndarray, R_true: np.ndarray) -> np.ndarray:
+    """The small rotation ``delta theta`` with ``R_est = (I + [delta theta]x) R_true``, in
+    the navigation frame (the filter's error convention): the skew part of ``R_est
+    R_true'``."""
+    E = R_est @ R_true.T
+    return 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
 
 
 def euler_from_rotation(R: np.ndarray) -> tuple[float, float, float]:
@@ -280,7 +288,7 @@ class NavigationEKF:
         return self._update(residual, H, np.array([self.settings.baro_noise_m ** 2]))
 
     def fuse_airspeed(self, airspeed_mps: float) -> float:
-        rel = self.v - np.array([self.wind[0], self.wind[1], 0.0])
+        rel = air_velocity(self.v, self.wind)
         speed = float(np.linalg.norm(rel))
         if speed < 3.0:
             return 0.0
@@ -318,7 +326,7 @@ class NavigationEKF:
         """What the autopilot and the guidance read, from the estimate (module docstring)."""
         R = self.R
         phi, theta, psi = euler_from_rotation(R)
-        air_ned = self.v - np.array([self.wind[0], self.wind[1], 0.0])
+        air_ned = air_velocity(self.v, self.wind)
         u, v, w = R.T @ air_ned
         p, q, r = self.rate_radps
         return {"u_mps": float(u), "v_mps": float(v), "w_mps": float(w),
@@ -330,6 +338,11 @@ class NavigationEKF:
                 "h_m": float(-self.p[2]), "v_north_mps": float(self.v[0]),
                 "v_east_mps": float(self.v[1]), "v_down_mps": float(self.v[2]),
                 "airspeed_mps": float(np.linalg.norm(air_ned))}
+
+
+def air_velocity(v: np.ndarray, wind: np.ndarray) -> np.ndarray:
+    """The velocity through the air, NED: ``v - [w_n, w_e, 0]``."""
+    return np.asarray(v, float) - np.array([wind[0], wind[1], 0.0])
 
 
 def heading_jacobian(R: np.ndarray) -> np.ndarray:
@@ -348,7 +361,7 @@ def heading_jacobian(R: np.ndarray) -> np.ndarray:
 def sideslip_jacobian(R: np.ndarray, v: np.ndarray, wind: np.ndarray):
     """``(d beta / d delta x, beta)`` of ``beta = (R' a)_y / |a|``, ``a = v - [w; 0]``
     (module docstring); ``(None, 0)`` below 3 m/s of airspeed."""
-    a = np.asarray(v, float) - np.array([wind[0], wind[1], 0.0])
+    a = air_velocity(v, wind)
     speed = float(np.linalg.norm(a))
     if speed < 3.0:
         return None, 0.0

@@ -10,7 +10,7 @@ import pytest
 from scipy.stats import chi2
 
 from smpc_autopilot.estimation.ekf import (BA, BG, GRAVITY_MPS2, N_ERROR_STATES, POS, TH,
-                                           VEL, WIND, EKFSettings, NavigationEKF,
+                                           VEL, WIND, EKFSettings, NavigationEKF, attitude_error,
                                            error_jacobian, heading_jacobian,
                                            quaternion_multiply, quaternion_to_rotation,
                                            rotation_exp, skew)
@@ -146,7 +146,7 @@ def test_the_filter_is_consistent_on_a_circle_with_the_sensor_models(seed):
         ekf.fuse_heading(mag.sample(att[2]))
         ekf.fuse_sideslip()                             # the circle is coordinated
         if block > 300:
-            err = np.concatenate([_angle_error(ekf.R, R), ekf.v - vel, ekf.p - pos])
+            err = np.concatenate([attitude_error(ekf.R, R), ekf.v - vel, ekf.p - pos])
             att_err.append(np.degrees(np.linalg.norm(err[:3])))
             h_err.append(err[8])
             if block % 50 == 0:
@@ -160,11 +160,6 @@ def test_the_filter_is_consistent_on_a_circle_with_the_sensor_models(seed):
     assert np.sqrt(np.mean(np.square(z), axis=0)).max() < 2.0
     assert np.sqrt(np.mean(np.square(att_err))) < 1.0
     assert np.sqrt(np.mean(np.square(h_err))) < 1.0
-
-
-def _angle_error(R_est, R_true) -> np.ndarray:
-    E = R_est @ R_true.T - np.eye(3)
-    return np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]]) / 2.0
 
 
 def test_the_sideslip_jacobian_is_its_derivative():
